@@ -1,0 +1,35 @@
+# The two commands a newcomer runs (README): `make demo` and `make test`.
+# Each installs what it needs (scripts/install-deps), configures, builds, then runs.
+
+BUILD     ?= build
+TYPE      ?= RelWithDebInfo
+JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
+DEMO_OUT  ?= demo-out
+WERROR    ?= OFF
+CMAKE_ARGS ?=
+
+.PHONY: all deps configure build demo test sanitize clean
+
+all: build
+
+deps:
+	@scripts/install-deps
+
+configure: deps
+	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(TYPE) -DKEYPOSE_WERROR=$(WERROR) $(CMAKE_ARGS) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@$(BUILD)/keypose demo --out $(DEMO_OUT)
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The whole test suite under address + undefined-behaviour sanitizers.
+sanitize:
+	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
+
+clean:
+	rm -rf $(BUILD) build-sanitize

@@ -1,0 +1,12 @@
+# Every dependency is a Debian 12 package installed by scripts/install-deps.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile>=1.1)      # 1.1 adds MP3
+pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate>=0.2)
+if(KEYPOSE_FFT STREQUAL "fftw")
+  pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f>=3.3)
+else()
+  message(FATAL_ERROR "KEYPOSE_FFT=${KEYPOSE_FFT}: the only backend is fftw")
+endif()

@@ -1,0 +1,68 @@
+// Audio input: decode WAV, FLAC, OGG and MP3 (libsndfile), mix to mono, resample (libsamplerate).
+//
+// Streaming: a Decoder yields mono blocks at the analysis rate, so a song is never held whole at
+// full resolution unless the caller asks for it (read_mono()).
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace keypose::audio {
+
+/// Facts about an audio file, as stored.
+struct FileInfo {
+  std::string path;
+  std::string format;        ///< e.g. "WAV (Microsoft)", "MPEG Layer 3"
+  double rate_hz = 0.0;      ///< native sample rate
+  int channels = 0;
+  std::size_t frames = 0;    ///< samples per channel (may be an estimate for MP3)
+  double duration_s = 0.0;
+};
+
+/// Streams a file as mono float samples at `target_rate_hz` (0 = the file's own rate).
+/// Channels are averaged. Throws InputError naming the file when it cannot be opened or decoded.
+class Decoder {
+ public:
+  explicit Decoder(const std::string& path, double target_rate_hz = 0.0,
+                   std::size_t block_frames = 4096);
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  Decoder(Decoder&&) noexcept;
+  Decoder& operator=(Decoder&&) noexcept;
+
+  const FileInfo& info() const noexcept;
+  double rate_hz() const noexcept;  ///< rate of the samples read() yields
+
+  /// Fills `out` with up to out.size() mono samples; returns how many. 0 means the end.
+  std::size_t read(std::span<float> out);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A whole mono signal.
+struct Signal {
+  std::vector<float> samples;
+  double rate_hz = 0.0;
+  double duration_s() const noexcept {
+    return rate_hz > 0 ? static_cast<double>(samples.size()) / rate_hz : 0.0;
+  }
+};
+
+/// Decodes a whole file to mono at `target_rate_hz` (0 = native).
+Signal read_mono(const std::string& path, double target_rate_hz = 0.0);
+
+/// Reads the facts of a file without decoding it.
+FileInfo probe(const std::string& path);
+
+/// Writes a mono or interleaved multichannel signal as 16-bit PCM WAV (for the demo and tests),
+/// to a temporary name renamed when complete.
+void write_wav(const std::string& path, std::span<const float> interleaved, int channels,
+               double rate_hz);
+
+}  // namespace keypose::audio

@@ -1,0 +1,44 @@
+// The built-in example: a synthetic dance whose ground truth is known, and music to match.
+//
+// A 23-point figure (the dance-folder layout) dances a repeating choreography of 8 poses, each
+// held on a beat, with "through" beats on which the figure keeps moving; it travels along a
+// curved path and turns. Marker noise and a slow sway make it realistic. The song is rendered
+// with drums (kick, snare, hi-hat) and a pitched part (bass + chords) at a known tempo, with an
+// intro before the dance starts.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace keypose::demo {
+
+struct DemoOptions {
+  double tempo_bpm = 116.0;        ///< tempo of the song; [60, 200]
+  double duration_s = 64.0;        ///< length of the motion; [10, 600]
+  double intro_s = 2.0;            ///< song time before the motion starts; [0, 30]
+  double motion_rate_hz = 25.0;    ///< frame rate (the dance-folder format is 25 Hz); fixed
+  double audio_rate_hz = 44100.0;  ///< [8000, 192000]
+  double marker_noise_m = 0.004;   ///< standard deviation of per-marker noise; [0, 0.05]
+  std::uint64_t seed = 20101;      ///< random seed (noise, sway)
+  void validate() const;
+};
+
+/// What the example is known to contain.
+struct Truth {
+  double tempo_bpm = 0.0;
+  std::vector<double> beats_s;            ///< motion time of every beat inside the motion
+  std::vector<std::size_t> keypose_frames;  ///< frames where a pose is held on a beat
+  std::vector<std::size_t> through_frames;  ///< beat frames the figure moves through
+  double audio_offset_s = 0.0;            ///< song time of motion frame 0
+};
+
+/// Writes a dance folder (skeletons.json, config.json, audio.wav) into `dir` and returns the
+/// truth. `dir` is created if needed.
+Truth write_demo_dance(const std::string& dir, const DemoOptions& options = {});
+
+/// The truth as JSON: {"tempo_bpm", "beats_s", "keyposes": {"frames": [...], "time_s": [...]},
+/// "through_frames", "audio_offset_s"}.
+std::string truth_to_json(const Truth& truth, double rate_hz);
+
+}  // namespace keypose::demo

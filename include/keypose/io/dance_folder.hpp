@@ -1,0 +1,45 @@
+// Reader (and writer) of the "Dance with Melody" folder format (Tang, Jia, Mao, ACM MM 2018):
+//
+//   DIR/skeletons.json  {"length":N, "center":[[x,y,z]×N], "skeletons":[[[x,y,z]×23]×N]}
+//                       centimetres, 25 frames per second, y up; skeletons relative to center
+//   DIR/config.json     {"start_position":S, "end_position":E}: frame i plays at (S+i)/25 s
+//   DIR/audio.*         the song (mp3 in the dataset; wav, flac and ogg are also looked for)
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "keypose/motion/clip.hpp"
+
+namespace keypose::io {
+
+/// Frame rate of the format (not stored in its files).
+inline constexpr double kDanceFolderRateHz = 25.0;
+/// Points per frame in the format.
+inline constexpr std::size_t kDanceFolderPoints = 23;
+
+/// Names of the 23 points (layout inferred from the dataset's drawing code, see docs/formats.md).
+const std::array<const char*, kDanceFolderPoints>& dance_folder_point_names();
+/// The bones the dataset draws (some ends are midpoints of two points).
+std::vector<motion::Bone> dance_folder_bones();
+/// Left and right waist points: the body centre is their midpoint, the heading their direction.
+inline constexpr std::size_t kDanceLeftWaist = 7;
+inline constexpr std::size_t kDanceRightWaist = 16;
+
+/// True when `dir` looks like a dance folder (holds skeletons.json).
+bool is_dance_folder(const std::string& dir);
+
+/// Reads a dance folder. World position of point j at frame i = skeletons[i][j] + center[i].
+/// Returns positions in centimetres (as stored); prepare() converts. Frames where the center
+/// stream or the skeleton stream repeat bit for bit are flagged in `reader_frozen`.
+/// Throws InputError naming the file and the JSON location of the first problem.
+motion::RawMotion read_dance_folder(const std::string& dir);
+
+/// Writes a dance folder (skeletons.json + config.json) from world positions in centimetres,
+/// frames × 23 × 3, with centre[i] = midpoint of the waist points. Used by the demo and tests.
+void write_dance_folder(const std::string& dir, const std::vector<double>& world_cm,
+                        std::size_t frames, long start_position, long end_position);
+
+}  // namespace keypose::io

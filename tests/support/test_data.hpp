@@ -1,0 +1,55 @@
+// Helpers shared by the tests: where the real data is, temporary folders, running the CLI.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace keypose::test {
+
+/// The shared real data folder: $KEYPOSE_TEST_DATA, else ../shared/data beside the project root.
+/// Empty when absent.
+std::optional<std::filesystem::path> shared_data();
+
+/// A sub-folder of the shared data, or nullopt when it is absent (the caller skips visibly).
+std::optional<std::filesystem::path> shared_path(const std::string& relative);
+
+/// A fresh temporary directory removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const noexcept { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Output and exit code of a CLI run.
+struct CliRun {
+  int exit_code = -1;
+  std::string out;   ///< stdout
+  std::string err;   ///< stderr
+};
+
+/// Runs the built `keypose` binary with `args` (already shell-quoted as needed).
+CliRun run_cli(const std::string& args);
+
+/// Writes `text` to `path`.
+void write_text(const std::filesystem::path& path, const std::string& text);
+/// Reads a whole file.
+std::string read_text(const std::filesystem::path& path);
+
+}  // namespace keypose::test
+
+/// Skips the current test with a visible message when shared data `rel` is absent.
+#define KEYPOSE_REQUIRE_SHARED(var, rel)                                                  \
+  const auto var##_opt = ::keypose::test::shared_path(rel);                               \
+  if (!var##_opt) GTEST_SKIP() << "shared test data '" << (rel)                           \
+                               << "' not found (set KEYPOSE_TEST_DATA or lay out ../shared/data)"; \
+  const std::filesystem::path var = *var##_opt
