@@ -1,0 +1,40 @@
+// Results on disk: result.json, energy.csv, keyposes.csv, latent_*.csv, beats.txt.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "keypose/pipeline/analyze.hpp"
+
+namespace keypose::report {
+
+/// The text of result.json (schema in docs/output.md).
+std::string result_json(const pipeline::AnalyzeResult& result);
+/// energy.csv: time_s, E_G, E_L, both thresholds, valid — one row per frame.
+std::string energy_csv(const pipeline::AnalyzeResult& result);
+/// keyposes.csv: one row per keypose.
+std::string keyposes_csv(const pipeline::AnalyzeResult& result);
+/// latent_<basis>.csv: time_s, then the d latent coordinates, then valid — one row per frame.
+/// Empty when the basis does not exist.
+std::string latent_csv(const pipeline::AnalyzeResult& result, const reduce::BasisResult* basis);
+/// beats.txt: one beat time (motion time, s) per line.
+std::string beats_txt(const std::vector<double>& beats_s);
+
+/// A named file to write beside the results (e.g. the demo's truth.json).
+using ExtraFile = std::pair<std::string, std::string>;
+
+/// Writes every output of an analysis into `out_dir`, all or nothing: files are first written to
+/// a staging folder beside `out_dir`, then moved into place. Returns the list of files written.
+/// Throws InputError when `out_dir` exists and is not a folder or cannot be written.
+std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& result,
+                                        const std::string& out_dir,
+                                        const std::vector<ExtraFile>& extra = {});
+
+/// Writes named files into `out_dir` all or nothing (the mechanism of write_analysis).
+std::vector<std::string> write_files(const std::string& out_dir, const std::vector<ExtraFile>& files);
+
+/// Formats a number in the shortest form that reads back exactly; "" for NaN/∞ (CSV: missing).
+std::string number(double value);
+
+}  // namespace keypose::report

@@ -1,0 +1,294 @@
+#include "keypose/report/write.hpp"
+
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <system_error>
+
+#include "core/atomic_file_internal.hpp"
+#include "keypose/error.hpp"
+
+namespace keypose::report {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+std::string number(double value) {
+  if (!std::isfinite(value)) return "";
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, res.ptr);
+}
+
+namespace {
+
+// JSON numbers: NaN and infinities have no JSON form; they become null.
+ordered_json num(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+
+ordered_json numbers(const std::vector<double>& v) {
+  ordered_json a = ordered_json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+
+ordered_json basis_json(const reduce::BasisResult* b) {
+  if (b == nullptr) return nullptr;
+  ordered_json contribution = ordered_json::array();
+  for (double c : b->contribution) contribution.push_back(num(c));
+  return ordered_json{
+      {"frames", b->frames.size()},
+      {"frames_used", b->frames},
+      {"contribution", contribution},
+      {"error_total_m", num(b->errors.error_total_m)},
+      {"mean_marker_error_m", num(b->errors.mean_marker_error_m)},
+      {"mean_marker_error_at_keyposes_m", num(b->errors.mean_marker_error_at_keyposes_m)},
+      {"error_frames", b->errors.frames},
+      {"eigenvalues_m2", numbers(b->eigenvalues)},
+  };
+}
+
+const char* status_name(motion::FrameStatus s) {
+  switch (s) {
+    case motion::FrameStatus::valid: return "valid";
+    case motion::FrameStatus::frozen: return "frozen";
+    case motion::FrameStatus::missing: return "missing";
+  }
+  return "?";
+}
+
+}  // namespace
+
+std::string result_json(const pipeline::AnalyzeResult& r) {
+  const motion::Clip& clip = r.clip;
+  const auto& o = r.options;
+
+  std::size_t frozen = 0, missing = 0;
+  for (auto s : clip.status()) {
+    frozen += s == motion::FrameStatus::frozen ? 1 : 0;
+    missing += s == motion::FrameStatus::missing ? 1 : 0;
+  }
+  // Invalid frames as runs [first, last] with their reason: compact and readable.
+  ordered_json invalid = ordered_json::array();
+  for (std::size_t f = 0; f < clip.frames();) {
+    if (clip.valid(f)) {
+      ++f;
+      continue;
+    }
+    std::size_t e = f;
+    while (e + 1 < clip.frames() && clip.status()[e + 1] == clip.status()[f]) ++e;
+    invalid.push_back({{"first_frame", f}, {"last_frame", e}, {"reason", status_name(clip.status()[f])}});
+    f = e + 1;
+  }
+
+  ordered_json candidates = ordered_json::array();
+  for (const auto& c : r.pauses.candidates) {
+    candidates.push_back({{"frame", c.frame},
+                          {"time_s", num(c.time_s)},
+                          {"source", pause::to_string(c.source)},
+                          {"energy_global_m_s", num(c.energy_global_m_s)},
+                          {"energy_local_m_s", num(c.energy_local_m_s)}});
+  }
+  ordered_json keyposes = ordered_json::array();
+  for (const auto& k : r.keyposes.keyposes) {
+    ordered_json frames = ordered_json::array();
+    for (std::size_t i : k.candidates) frames.push_back(r.pauses.candidates[i].frame);
+    keyposes.push_back({{"frame", k.frame},
+                        {"time_s", num(k.time_s)},
+                        {"beat_s", num(k.beat_s)},
+                        {"candidate_frames", frames}});
+  }
+
+  ordered_json weights = o.pause.weights.empty() ? ordered_json("uniform") : ordered_json(o.pause.weights);
+  ordered_json doc = {
+      {"keypose_version", ::keypose::version()},
+      {"input",
+       {{"motion",
+         {{"source", clip.source()},
+          {"format", clip.format()},
+          {"frames", clip.frames()},
+          {"valid_frames", clip.valid_frames()},
+          {"frozen_frames", frozen},
+          {"missing_frames", missing},
+          {"invalid_runs", invalid},
+          {"markers", clip.markers()},
+          {"names", clip.names()},
+          {"centre_markers", clip.centre_markers()},
+          {"rate_hz", clip.rate_hz()},
+          {"duration_s", num(clip.duration_s())},
+          {"file_units", motion::to_string(clip.source_unit())},
+          {"file_up_axis", motion::to_string(clip.source_up_axis())}}},
+        {"audio",
+         {{"path", r.audio.path},
+          {"format", r.audio.format},
+          {"rate_hz", num(r.audio.rate_hz)},
+          {"channels", r.audio.channels},
+          {"duration_s", num(r.audio.duration_s)},
+          {"offset_s", num(r.audio.offset_s)}}}}},
+      {"frames", clip.frames()},
+      {"rate_hz", clip.rate_hz()},
+      {"tempo_bpm", num(r.beats.tempo_bpm)},
+      {"beat_period_s", num(r.beats.period_s)},
+      {"beat_confidence", num(r.beats.confidence)},
+      {"beats_s", numbers(r.beats_motion_s)},
+      {"candidates", candidates},
+      {"keyposes", keyposes},
+      {"pose_space", reduce::to_string(r.reduction.space)},
+      {"dim", r.reduction.dim},
+      {"pca",
+       {{"keypose", basis_json(r.reduction.keypose.get())},
+        {"uniform", basis_json(r.reduction.uniform.get())},
+        {"all_frames", basis_json(r.reduction.all_frames.get())}}},
+      {"energy",
+       {{"form", pause::to_string(o.pause.form)},
+        {"threshold_mode", pause::to_string(o.pause.threshold_mode)},
+        {"threshold_global_m_s", num(r.pauses.threshold_global_m_s)},
+        {"threshold_local_m_s", num(r.pauses.threshold_local_m_s)},
+        {"velocity_half_window_frames", r.pauses.velocity_half_window_frames},
+        {"minimum_half_window_frames", r.pauses.minimum_half_window_frames},
+        {"minima_global", r.pauses.minima_global},
+        {"minima_local", r.pauses.minima_local}}},
+      {"keypose_selection",
+       {{"window_s", num(r.keyposes.window_s)},
+        {"beats_in_motion", r.keyposes.beats_in_motion},
+        {"beats_with_keypose", r.keyposes.keyposes.size()},
+        {"beats_without_candidate", r.keyposes.beats_without_candidate},
+        {"beats_on_invalid_frames", r.keyposes.beats_on_invalid_frames},
+        {"beats_sharing_a_frame", r.keyposes.beats_sharing_a_frame}}},
+      {"options",
+       {{"frozen_min_frames", o.prepare.frozen_min_frames},
+        {"velocity_window_s", num(o.pause.velocity_window_s)},
+        {"energy_form", pause::to_string(o.pause.form)},
+        {"weights", weights},
+        {"threshold_mode", pause::to_string(o.pause.threshold_mode)},
+        {"threshold_quantile", num(o.pause.threshold_quantile)},
+        {"threshold_m_s", num(o.pause.threshold_m_s)},
+        {"minimum_half_window_s", num(o.pause.minimum_half_window_s)},
+        {"min_bpm", num(o.beat.min_bpm)},
+        {"max_bpm", num(o.beat.max_bpm)},
+        {"analysis_rate_hz", num(o.beat.onset.analysis_rate_hz)},
+        {"window_frames", o.beat.onset.window_frames},
+        {"hop_frames", o.beat.onset.hop_frames},
+        {"window_s", num(o.keypose.window_s)},
+        {"pose", reduce::to_string(o.reduce.space)},
+        {"dim", o.reduce.dim},
+        {"audio_offset_s", o.audio_offset_s ? num(*o.audio_offset_s) : ordered_json(nullptr)}}},
+      {"warnings", r.warnings},
+  };
+  return doc.dump(2) + "\n";
+}
+
+std::string energy_csv(const pipeline::AnalyzeResult& r) {
+  std::string out =
+      "time_s,energy_global_m_s,energy_local_m_s,threshold_global_m_s,threshold_local_m_s,valid\n";
+  const std::string tg = number(r.pauses.threshold_global_m_s);
+  const std::string tl = number(r.pauses.threshold_local_m_s);
+  for (std::size_t f = 0; f < r.clip.frames(); ++f) {
+    out += number(r.clip.time_s(f));
+    out += ',';
+    out += number(r.pauses.energy_global_m_s[f]);
+    out += ',';
+    out += number(r.pauses.energy_local_m_s[f]);
+    out += ',' + tg + ',' + tl + ',';
+    out += r.clip.valid(f) ? "1\n" : "0\n";
+  }
+  return out;
+}
+
+std::string keyposes_csv(const pipeline::AnalyzeResult& r) {
+  std::string out = "frame,time_s,beat_s,source,candidate_frames\n";
+  for (const auto& k : r.keyposes.keyposes) {
+    unsigned fired = 0;
+    std::string frames;
+    for (std::size_t i : k.candidates) {
+      const auto& c = r.pauses.candidates[i];
+      fired |= static_cast<unsigned>(c.source);
+      if (!frames.empty()) frames += ' ';
+      frames += std::to_string(c.frame);
+    }
+    out += std::to_string(k.frame) + ',' + number(k.time_s) + ',' + number(k.beat_s) + ',' +
+           pause::to_string(static_cast<pause::Source>(fired)) + ',' + frames + '\n';
+  }
+  return out;
+}
+
+std::string latent_csv(const pipeline::AnalyzeResult& r, const reduce::BasisResult* b) {
+  if (b == nullptr) return "";
+  std::string out = "time_s";
+  for (std::size_t i = 1; i <= b->dim; ++i) out += ",z" + std::to_string(i);
+  out += ",valid\n";
+  for (std::size_t f = 0; f < r.clip.frames(); ++f) {
+    out += number(r.clip.time_s(f));
+    for (std::size_t i = 0; i < b->dim; ++i) out += ',' + number(b->latent[f * b->dim + i]);
+    out += r.clip.valid(f) ? ",1\n" : ",0\n";
+  }
+  return out;
+}
+
+std::string beats_txt(const std::vector<double>& beats_s) {
+  std::string out;
+  for (double b : beats_s) out += number(b) + '\n';
+  return out;
+}
+
+std::vector<std::string> write_files(const std::string& out_dir_string,
+                                     const std::vector<ExtraFile>& files) {
+  const fs::path out_dir = fs::absolute(fs::path(out_dir_string)).lexically_normal();
+  std::error_code ec;
+  const bool exists = fs::exists(out_dir, ec);
+  if (exists && !fs::is_directory(out_dir, ec)) {
+    throw InputError(out_dir.string() + ": exists and is not a folder");
+  }
+  fs::path parent = out_dir.parent_path();
+  fs::create_directories(parent, ec);
+  if (ec) throw InputError(parent.string() + ": cannot create folder: " + ec.message());
+
+  fs::path staging = parent / (out_dir.filename().string() + ".keypose-tmp-" + std::to_string(::getpid()));
+  fs::remove_all(staging, ec);
+  fs::create_directory(staging, ec);
+  if (ec) throw InputError(staging.string() + ": cannot create a staging folder: " + ec.message());
+  std::vector<std::string> written;
+  try {
+    for (const auto& [name, content] : files) {
+      detail::write_file_atomically(staging / name, content);
+    }
+    if (!exists) {
+      fs::rename(staging, out_dir, ec);
+      if (ec) throw InputError(out_dir.string() + ": cannot move results into place: " + ec.message());
+    } else {
+      for (const auto& [name, content] : files) {
+        fs::rename(staging / name, out_dir / name, ec);
+        if (ec) throw InputError((out_dir / name).string() + ": cannot move into place: " + ec.message());
+      }
+      fs::remove_all(staging, ec);
+    }
+  } catch (...) {
+    std::error_code ignore;
+    fs::remove_all(staging, ignore);
+    throw;
+  }
+  for (const auto& f : files) written.push_back((out_dir / f.first).string());
+  return written;
+}
+
+std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& r, const std::string& out_dir,
+                                        const std::vector<ExtraFile>& extra) {
+  std::vector<ExtraFile> files = {
+      {"result.json", result_json(r)},
+      {"energy.csv", energy_csv(r)},
+      {"keyposes.csv", keyposes_csv(r)},
+      {"beats.txt", beats_txt(r.beats_motion_s)},
+  };
+  if (r.reduction.keypose) files.emplace_back("latent_keypose.csv", latent_csv(r, r.reduction.keypose.get()));
+  if (r.reduction.uniform) files.emplace_back("latent_uniform.csv", latent_csv(r, r.reduction.uniform.get()));
+  if (r.reduction.all_frames) {
+    files.emplace_back("latent_all_frames.csv", latent_csv(r, r.reduction.all_frames.get()));
+  }
+  files.insert(files.end(), extra.begin(), extra.end());
+  return write_files(out_dir, files);
+}
+
+}  // namespace keypose::report

@@ -1,0 +1,177 @@
+// The command-line tool as a user meets it: outputs, exit codes, messages.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "keypose/io/dance_folder.hpp"
+#include "support/test_data.hpp"
+
+namespace keypose {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using test::run_cli;
+using test::TempDir;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+TEST(Cli, HelpForEveryCommand) {
+  for (const char* cmd : {"", "analyze ", "beats ", "demo "}) {
+    const auto r = run_cli(std::string(cmd) + "--help");
+    EXPECT_EQ(r.exit_code, 0) << cmd;
+    EXPECT_THAT(r.out, HasSubstr("Usage")) << cmd;
+  }
+}
+
+TEST(Cli, UsageErrorsExitOne) {
+  EXPECT_EQ(run_cli("").exit_code, 1);
+  EXPECT_EQ(run_cli("frobnicate").exit_code, 1);
+  EXPECT_EQ(run_cli("analyze").exit_code, 1);  // MOTION and --out missing
+  EXPECT_EQ(run_cli("analyze x --out y --pose hips").exit_code, 1);
+}
+
+// The demo end to end through the CLI: every promised file and key.
+TEST(Cli, DemoWritesEveryOutput) {
+  TempDir tmp;
+  const fs::path out = tmp / "demo";
+  const auto r = run_cli("demo --out " + q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("precision"));
+  for (const char* f : {"result.json", "energy.csv", "keyposes.csv", "latent_keypose.csv", "latent_uniform.csv",
+                        "beats.txt", "truth.json", "input/skeletons.json", "input/config.json", "input/audio.wav"}) {
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  }
+  const auto j = nlohmann::json::parse(test::read_text(out / "result.json"));
+  for (const char* k : {"frames", "rate_hz", "tempo_bpm", "beats_s", "candidates", "keyposes", "pose_space", "dim"}) {
+    EXPECT_TRUE(j.contains(k)) << k;
+  }
+  EXPECT_EQ(j["pose_space"], "heading");
+  EXPECT_EQ(j["dim"], 3);
+  ASSERT_FALSE(j["keyposes"].empty());
+  EXPECT_TRUE(j["keyposes"][0].contains("frame"));
+  EXPECT_TRUE(j["keyposes"][0].contains("time_s"));
+  EXPECT_TRUE(j["candidates"][0].contains("frame"));
+  for (const char* b : {"keypose", "uniform", "all_frames"}) {
+    const auto& p = j["pca"][b];
+    ASSERT_TRUE(p.is_object()) << b;
+    ASSERT_EQ(p["contribution"].size(), 5u);
+    for (const auto& c : p["contribution"]) {
+      EXPECT_GE(c.get<double>(), 0.0);
+      EXPECT_LE(c.get<double>(), 1.0);
+    }
+    for (const char* e : {"error_total_m", "mean_marker_error_m", "mean_marker_error_at_keyposes_m"}) {
+      EXPECT_TRUE(p[e].is_number()) << b << "." << e;
+    }
+  }
+  // CSVs: a header and one row per frame; beats.txt one per line, same as beats_s.
+  std::istringstream energy(test::read_text(out / "energy.csv"));
+  std::string header;
+  std::getline(energy, header);
+  EXPECT_EQ(header.rfind("time_s,", 0), 0u);
+  std::size_t rows = 0;
+  for (std::string line; std::getline(energy, line);) ++rows;
+  EXPECT_EQ(rows, j["frames"].get<std::size_t>());
+  std::istringstream latent(test::read_text(out / "latent_keypose.csv"));
+  std::getline(latent, header);
+  EXPECT_EQ(header, "time_s,z1,z2,z3,valid");
+  std::istringstream beats(test::read_text(out / "beats.txt"));
+  std::size_t lines = 0;
+  for (std::string line; std::getline(beats, line);) ++lines;
+  EXPECT_EQ(lines, j["beats_s"].size());
+  // No staging folders left behind.
+  for (const auto& e : fs::directory_iterator(tmp.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".keypose-tmp"), std::string::npos) << e.path();
+  }
+}
+
+TEST(Cli, BeatsPrintsOneTimePerLine) {
+  TempDir tmp;
+  const auto d = run_cli("demo --out " + q(tmp / "demo") + " --duration-s 20");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const auto r = run_cli("beats " + q(tmp / "demo" / "input" / "audio.wav"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream in(r.out);
+  std::vector<double> beats;
+  for (std::string line; std::getline(in, line);) beats.push_back(std::stod(line));
+  ASSERT_GT(beats.size(), 20u);
+  for (std::size_t i = 1; i < beats.size(); ++i) EXPECT_NEAR(beats[i] - beats[i - 1], 60.0 / 116.0, 0.02);
+}
+
+// Bad input: a clear message naming the file, exit 2, and no output folder at all.
+TEST(Cli, BadInputExitsTwoAndWritesNothing) {
+  TempDir tmp;
+  const fs::path dance = tmp / "dance";
+  std::vector<double> world(40 * 23 * 3, 1.0);
+  for (std::size_t i = 0; i < world.size(); ++i) world[i] += 0.01 * static_cast<double>(i);
+  io::write_dance_folder(dance.string(), world, 40, 0, 40);
+  struct Case {
+    const char* name;
+    std::string args;
+    const char* message;
+  };
+  test::write_text(tmp / "not-audio.wav", "this is not a RIFF file");
+  const Case cases[] = {
+      {"missing folder", q(tmp / "nope"), "no such file"},
+      {"no song", q(dance), "--audio"},
+      {"bad song", q(dance) + " --audio " + q(tmp / "not-audio.wav"), "not-audio.wav"},
+      {"missing song", q(dance) + " --audio " + q(tmp / "none.mp3"), "none.mp3"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path out = tmp / (std::string("out-") + c.name);
+    const auto r = run_cli("analyze " + c.args + " --out " + q(out));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, HasSubstr(c.message));
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one clear line: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // Malformed JSON in a folder that has a song.
+  TempDir tmp2;
+  const auto d = run_cli("demo --out " + q(tmp2 / "demo") + " --duration-s 12");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const fs::path in = tmp2 / "demo" / "input";
+  const std::string good = test::read_text(in / "skeletons.json");
+  test::write_text(in / "skeletons.json", good.substr(0, good.size() / 2));
+  const auto r = run_cli("analyze " + q(in) + " --out " + q(tmp2 / "out"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("skeletons.json: byte"));
+  EXPECT_FALSE(fs::exists(tmp2 / "out"));
+  // An audio offset past the end of the song.
+  test::write_text(in / "skeletons.json", good);
+  const auto late = run_cli("analyze " + q(in) + " --audio-offset-s 500 --out " + q(tmp2 / "out"));
+  EXPECT_EQ(late.exit_code, 2);
+  EXPECT_THAT(late.err, HasSubstr("past the end of the song"));
+  EXPECT_FALSE(fs::exists(tmp2 / "out"));
+}
+
+TEST(Cli, BadOptionValuesExitOne) {
+  TempDir tmp;
+  const auto d = run_cli("demo --out " + q(tmp / "demo") + " --duration-s 12");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const fs::path in = tmp / "demo" / "input";
+  for (const char* opt : {"--dim 0", "--dim 1000", "--window-s 0", "--min-bpm 200 --max-bpm 100",
+                          "--threshold-quantile 2", "--velocity-window-s -1"}) {
+    const auto r = run_cli("analyze " + q(in) + " " + opt + " --out " + q(tmp / "out"));
+    EXPECT_EQ(r.exit_code, 1) << opt << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr("bad option")) << opt;
+    EXPECT_FALSE(fs::exists(tmp / "out"));
+  }
+}
+
+TEST(Cli, AnalyzeASharedDance) {
+  KEYPOSE_REQUIRE_SHARED(dir, "dance/DANCE_W_1");
+  TempDir tmp;
+  const auto r = run_cli("analyze " + q(dir) + " --out " + q(tmp / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_text(tmp / "out" / "result.json"));
+  EXPECT_EQ(j["frames"], 1430);
+  EXPECT_EQ(j["rate_hz"], 25.0);
+  EXPECT_GT(j["keyposes"].size(), 0u);
+}
+
+}  // namespace
+}  // namespace keypose

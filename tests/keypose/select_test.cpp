@@ -1,0 +1,108 @@
+#include "keypose/keypose/select.hpp"
+
+#include <gtest/gtest.h>
+
+#include "keypose/error.hpp"
+#include "support/synthetic.hpp"
+
+namespace keypose::keypose {
+namespace {
+
+motion::Clip moving_clip(std::size_t frames, double rate) {
+  return test::make_clip(frames, 2, rate, [](std::size_t f, std::size_t m) {
+    return std::array<double, 3>{static_cast<double>(f) * 0.01, static_cast<double>(m), 0.0};
+  });
+}
+
+pause::Candidate cand(std::size_t frame, double rate) {
+  return pause::Candidate{frame, static_cast<double>(frame) / rate, pause::Source::global, 0.0, 0.0};
+}
+
+TEST(SelectKeyposes, CandidatesNearBeatsMakeKeyposesAtTheBeatFrame) {
+  const double rate = 25.0;
+  const auto clip = moving_clip(200, rate);
+  // Beats every 0.5 s; candidates at 0.52 s (near beat 0.5), 1.3 s (no beat within 0.1),
+  // 2.04 and 1.96 s (both near beat 2.0).
+  const std::vector<double> beats = {0.5, 1.0, 1.5, 2.0, 2.5};
+  const std::vector<pause::Candidate> c = {cand(13, rate), cand(32, rate), cand(49, rate), cand(51, rate)};
+  const Result r = select_keyposes(clip, beats, c);
+  ASSERT_EQ(r.keyposes.size(), 2u);
+  EXPECT_EQ(r.keyposes[0].frame, 13u);  // round(0.5 · 25) = 12.5 → 13 (lround)
+  EXPECT_DOUBLE_EQ(r.keyposes[0].beat_s, 0.5);
+  EXPECT_EQ(r.keyposes[0].candidates, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(r.keyposes[1].frame, 50u);
+  EXPECT_EQ(r.keyposes[1].candidates, (std::vector<std::size_t>{2, 3}));
+  EXPECT_EQ(r.beats_in_motion, 5u);
+  EXPECT_EQ(r.beats_without_candidate, 3u);
+}
+
+TEST(SelectKeyposes, WindowBoundsAreInclusive) {
+  const double rate = 100.0;
+  const auto clip = moving_clip(300, rate);
+  Options o;
+  o.window_s = 0.1;
+  EXPECT_EQ(select_keyposes(clip, {1.0}, {cand(110, rate)}, o).keyposes.size(), 1u);
+  EXPECT_EQ(select_keyposes(clip, {1.0}, {cand(111, rate)}, o).keyposes.size(), 0u);
+  EXPECT_EQ(select_keyposes(clip, {1.0}, {cand(90, rate)}, o).keyposes.size(), 1u);
+  EXPECT_EQ(select_keyposes(clip, {1.0}, {cand(89, rate)}, o).keyposes.size(), 0u);
+}
+
+TEST(SelectKeyposes, BeatsOutsideTheMotionAndOnInvalidFramesAreSkipped) {
+  const double rate = 10.0;
+  motion::RawMotion raw = test::make_raw(50, 1, rate, [](std::size_t f, std::size_t) {
+    return std::array<double, 3>{static_cast<double>(f), 0, 0};
+  });
+  raw.positions[20 * 3] = std::nan("");  // frame 20 missing
+  const auto clip = motion::prepare(raw);
+  const std::vector<pause::Candidate> c = {cand(20, rate), cand(30, rate)};
+  const Result r = select_keyposes(clip, {-1.0, 2.0, 3.0, 100.0}, c);
+  EXPECT_EQ(r.beats_in_motion, 2u);
+  EXPECT_EQ(r.beats_on_invalid_frames, 1u);
+  ASSERT_EQ(r.keyposes.size(), 1u);
+  EXPECT_EQ(r.keyposes[0].frame, 30u);
+}
+
+TEST(SelectKeyposes, TwoBeatsOnOneFrameMakeOneKeypose) {
+  const double rate = 10.0;
+  const auto clip = moving_clip(50, rate);
+  const Result r = select_keyposes(clip, {2.0, 2.02}, {cand(20, rate)});
+  EXPECT_EQ(r.keyposes.size(), 1u);
+  EXPECT_EQ(r.beats_sharing_a_frame, 1u);
+}
+
+TEST(SelectKeyposes, TimeShiftMovesKeyposesByTheSameFrames) {
+  const double rate = 25.0;
+  const auto clip = moving_clip(400, rate);
+  std::vector<double> beats;
+  std::vector<pause::Candidate> c;
+  for (int k = 1; k < 20; ++k) beats.push_back(0.6 * k);
+  for (int k = 1; k < 20; k += 2) c.push_back(cand(static_cast<std::size_t>(std::lround(0.6 * k * rate)), rate));
+  const Result a = select_keyposes(clip, beats, c);
+  for (double& b : beats) b += 1.0;
+  for (auto& x : c) {
+    x.frame += 25;
+    x.time_s += 1.0;
+  }
+  const Result b = select_keyposes(clip, beats, c);
+  ASSERT_EQ(a.keyposes.size(), b.keyposes.size());
+  for (std::size_t i = 0; i < a.keyposes.size(); ++i) EXPECT_EQ(a.keyposes[i].frame + 25, b.keyposes[i].frame);
+}
+
+TEST(SelectKeyposes, InvalidWindow) {
+  Options o;
+  for (double w : {0.0, -0.1, 1.5, std::nan("")}) {
+    o.window_s = w;
+    EXPECT_THROW(o.validate(), OptionError) << w;
+  }
+}
+
+TEST(SelectKeyposes, NoBeatsOrNoCandidates) {
+  const auto clip = moving_clip(50, 10.0);
+  EXPECT_TRUE(select_keyposes(clip, {}, {cand(5, 10.0)}).keyposes.empty());
+  const Result r = select_keyposes(clip, {1.0, 2.0}, {});
+  EXPECT_TRUE(r.keyposes.empty());
+  EXPECT_EQ(r.beats_without_candidate, 2u);
+}
+
+}  // namespace
+}  // namespace keypose::keypose
