@@ -5,7 +5,7 @@ file(GLOB_RECURSE KEYPOSE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 add_executable(keypose_tests ${KEYPOSE_TEST_SOURCES} support/test_data.cpp)
 target_include_directories(keypose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(keypose_tests PRIVATE keypose keypose_warnings GTest::gtest_main GTest::gmock
-                      Eigen3::Eigen nlohmann_json::nlohmann_json)
+                      Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE)
 target_compile_definitions(keypose_tests PRIVATE
   KEYPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KEYPOSE_CLI_PATH="$<TARGET_FILE:keypose_cli>")

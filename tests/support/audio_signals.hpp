@@ -26,7 +26,8 @@ inline void write_sound(const std::filesystem::path& path, std::span<const float
   if (file == nullptr) {
     throw std::runtime_error(path.string() + ": cannot write: " + sf_strerror(nullptr));
   }
-  const auto frames = static_cast<sf_count_t>(interleaved.size() / static_cast<std::size_t>(channels));
+  const auto frames =
+      static_cast<sf_count_t>(interleaved.size() / static_cast<std::size_t>(channels));
   const sf_count_t written = sf_writef_float(file, interleaved.data(), frames);
   sf_close(file);
   if (written != frames) throw std::runtime_error(path.string() + ": short write");
@@ -43,13 +44,15 @@ inline void write_pcm16_wav(const std::filesystem::path& path, std::span<const s
   if (file == nullptr) {
     throw std::runtime_error(path.string() + ": cannot write: " + sf_strerror(nullptr));
   }
-  const auto frames = static_cast<sf_count_t>(interleaved.size() / static_cast<std::size_t>(channels));
+  const auto frames =
+      static_cast<sf_count_t>(interleaved.size() / static_cast<std::size_t>(channels));
   const sf_count_t written = sf_writef_short(file, interleaved.data(), frames);
   sf_close(file);
   if (written != frames) throw std::runtime_error(path.string() + ": short write");
 }
 
-/// `duration_s` of a sine of `frequency_hz` and `amplitude`, starting at `start_s` (silence before).
+/// `duration_s` of a sine of `frequency_hz` and `amplitude`, starting at `start_s` (silence
+/// before).
 inline std::vector<float> sine(double frequency_hz, double duration_s, double rate_hz,
                                double amplitude = 0.5, double start_s = 0.0) {
   std::vector<float> x(static_cast<std::size_t>(std::lround(duration_s * rate_hz)), 0.0f);
@@ -65,7 +68,8 @@ inline std::vector<float> sine(double frequency_hz, double duration_s, double ra
 constexpr double kClickLength_s = 0.030;
 
 /// Adds a click starting at `time_s` to `x`.
-inline void add_click(std::vector<float>& x, double time_s, double rate_hz, double amplitude = 0.5) {
+inline void add_click(std::vector<float>& x, double time_s, double rate_hz,
+                      double amplitude = 0.5) {
   const auto first = static_cast<std::size_t>(std::lround(time_s * rate_hz));
   const auto length = static_cast<std::size_t>(kClickLength_s * rate_hz);
   for (std::size_t i = first; i < x.size() && i < first + length; ++i) {
@@ -76,8 +80,8 @@ inline void add_click(std::vector<float>& x, double time_s, double rate_hz, doub
 }
 
 /// Clicks at first_s + k · 60 / bpm over `duration_s`; their times are returned in `times_s`.
-inline std::vector<float> click_track(double bpm, double first_s, double duration_s,
-                                      double rate_hz, std::vector<double>* times_s = nullptr) {
+inline std::vector<float> click_track(double bpm, double first_s, double duration_s, double rate_hz,
+                                      std::vector<double>* times_s = nullptr) {
   std::vector<float> x(static_cast<std::size_t>(std::lround(duration_s * rate_hz)), 0.0f);
   for (std::size_t k = 0;; ++k) {
     const double t = first_s + static_cast<double>(k) * 60.0 / bpm;
