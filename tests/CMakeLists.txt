@@ -12,3 +12,12 @@ target_compile_definitions(keypose_tests PRIVATE
 add_dependencies(keypose_tests keypose_cli)
 gtest_discover_tests(keypose_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "KEYPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# Independent numpy implementation of the reduction numbers (Table 1), run against the CLI.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME pca_crosscheck_numpy
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/crosscheck/run_pca_crosscheck.sh $<TARGET_FILE:keypose_cli>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(pca_crosscheck_numpy PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()

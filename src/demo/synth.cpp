@@ -1,0 +1,179 @@
+#include "keypose/demo/synth.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <system_error>
+
+#include "demo/body_internal.hpp"
+#include "demo/choreography_internal.hpp"
+#include "demo/music_internal.hpp"
+#include "demo/random_internal.hpp"
+#include "keypose/audio/decode.hpp"
+#include "keypose/error.hpp"
+#include "keypose/io/dance_folder.hpp"
+
+namespace keypose::demo {
+
+namespace {
+
+namespace fs = std::filesystem;
+using detail::BodyPoints;
+using detail::Random;
+
+/// Song time after the last motion frame, so that the music outlasts the dance.
+constexpr double kSongTailS = 1.0;
+/// The audio stream draws its random numbers from its own generator, seeded apart from the
+/// motion's (any odd constant does; this one is 2^64 / φ).
+constexpr std::uint64_t kAudioSeedSalt = 0x9E3779B97F4A7C15ULL;
+
+// ---- Sway: slow, small, seeded (what a person standing "still" does) ----------------------------
+constexpr double kBreathBendRad = 0.5 * std::numbers::pi / 180.0;  // ±0.5° of spine
+constexpr double kSwaySideM = 0.004;                               // ±4 mm side to side
+constexpr double kSwayForwardM = 0.003;                            // ±3 mm fore and aft
+constexpr double kSwayBobM = 0.002;                                // ±2 mm up and down
+
+struct Sway {
+  double breath_hz, breath_phase;
+  double side_hz, side_phase;
+  double forward_hz, forward_phase;
+
+  explicit Sway(Random& rng)
+      : breath_hz(rng.uniform(0.22, 0.30)),
+        breath_phase(rng.uniform(0.0, 2.0 * std::numbers::pi)),
+        side_hz(rng.uniform(0.30, 0.45)),
+        side_phase(rng.uniform(0.0, 2.0 * std::numbers::pi)),
+        forward_hz(rng.uniform(0.18, 0.30)),
+        forward_phase(rng.uniform(0.0, 2.0 * std::numbers::pi)) {}
+
+  static double wave(double hz, double phase, double t) {
+    return std::sin(2.0 * std::numbers::pi * hz * t + phase);
+  }
+  double breath(double t) const { return wave(breath_hz, breath_phase, t); }
+  double side(double t) const { return wave(side_hz, side_phase, t); }
+  double forward(double t) const { return wave(forward_hz, forward_phase, t); }
+};
+
+void check_range(const char* name, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    std::ostringstream ss;
+    ss << name << ": must be in [" << lo << ", " << hi << "], got " << value;
+    throw OptionError(ss.str());
+  }
+}
+
+}  // namespace
+
+void DemoOptions::validate() const {
+  check_range("tempo_bpm", tempo_bpm, 60.0, 200.0);
+  check_range("duration_s", duration_s, 10.0, 600.0);
+  check_range("intro_s", intro_s, 0.0, 30.0);
+  if (motion_rate_hz != io::kDanceFolderRateHz) {
+    std::ostringstream ss;
+    ss << "motion_rate_hz: must be " << io::kDanceFolderRateHz
+       << " (the dance-folder format's fixed rate), got " << motion_rate_hz;
+    throw OptionError(ss.str());
+  }
+  check_range("audio_rate_hz", audio_rate_hz, 8000.0, 192000.0);
+  if (audio_rate_hz != std::round(audio_rate_hz)) {
+    std::ostringstream ss;
+    ss << "audio_rate_hz: must be a whole number of hertz in [8000, 192000], got " << audio_rate_hz;
+    throw OptionError(ss.str());
+  }
+  check_range("marker_noise_m", marker_noise_m, 0.0, 0.05);
+}
+
+Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
+  options.validate();
+  const double rate = options.motion_rate_hz;
+  const auto frames = static_cast<std::size_t>(std::llround(options.duration_s * rate));
+  const long start_position = std::lround(options.intro_s * rate);
+  const double offset_s = static_cast<double>(start_position) / rate;  // intro, whole frames
+  const double last_frame_s = static_cast<double>(frames - 1) / rate;  // motion time
+
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create folder: " + ec.message());
+
+  // ---- Motion -----------------------------------------------------------------------------------
+  const detail::Choreography choreo(options.tempo_bpm, offset_s, offset_s + last_frame_s);
+  Random rng(options.seed);
+  const Sway sway(rng);
+  constexpr std::size_t kPoints = detail::kBodyPoints;
+  std::vector<double> world_cm(frames * kPoints * 3);
+  for (std::size_t i = 0; i < frames; ++i) {
+    const double t = offset_s + static_cast<double>(i) / rate;  // song time
+    detail::BodyState state = choreo.at(t);
+    state.pose.torso_bend_rad += kBreathBendRad * sway.breath(t);
+    const BodyPoints body = detail::body_points(state.pose);
+    const double height = detail::standing_height_m(body) + kSwayBobM * sway.breath(t);
+    const double side = kSwaySideM * sway.side(t);
+    const double forward = kSwayForwardM * sway.forward(t);
+    const double c = std::cos(state.heading_rad);
+    const double s = std::sin(state.heading_rad);
+    for (std::size_t j = 0; j < kPoints; ++j) {
+      // Body frame (x left, y up, z forward) → world: rotate by the heading about y, then place.
+      const double bx = body[j][0] + side;
+      const double bz = body[j][2] + forward;
+      const std::array<double, 3> w = {c * bx + s * bz + state.x_m, body[j][1] + height,
+                                       -s * bx + c * bz + state.z_m};
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double noisy_m = w[k] + options.marker_noise_m * rng.gaussian();
+        world_cm[(i * kPoints + j) * 3 + k] = 100.0 * noisy_m;
+      }
+    }
+  }
+  io::write_dance_folder(dir, world_cm, frames, start_position,
+                         start_position + static_cast<long>(frames));
+
+  // ---- Music ------------------------------------------------------------------------------------
+  const double song_s = offset_s + static_cast<double>(frames) / rate + kSongTailS;
+  const std::vector<float> song = detail::render_song(
+      options.tempo_bpm, song_s, options.audio_rate_hz, options.seed ^ kAudioSeedSalt);
+  audio::write_wav((fs::path(dir) / "audio.wav").string(), song, detail::kSongChannels,
+                   options.audio_rate_hz);
+
+  // ---- Truth ------------------------------------------------------------------------------------
+  Truth truth;
+  truth.tempo_bpm = options.tempo_bpm;
+  truth.audio_offset_s = offset_s;
+  const double half = choreo.hold_half_s();
+  const auto first = static_cast<long>(std::ceil(offset_s / choreo.beat_period_s()));
+  for (long k = first;; ++k) {
+    const double m = choreo.beat_time_s(k) - offset_s;  // motion time
+    if (m > last_frame_s) break;
+    if (m < 0.0) continue;
+    truth.beats_s.push_back(m);
+    const auto frame = static_cast<std::size_t>(std::llround(m * rate));
+    if (choreo.role(k) == detail::BeatRole::hold) {
+      // Only holds that lie wholly inside the motion count: a hold cut by either end of the
+      // recording cannot be told from the start or end of the take.
+      // (The tolerance matches the one that placed the cycle's first hold.)
+      constexpr double kEpsilonS = 1e-9;
+      if (m - half >= -kEpsilonS && m + half <= last_frame_s + kEpsilonS) {
+        truth.keypose_frames.push_back(frame);
+      }
+    } else if (frame < frames) {
+      truth.through_frames.push_back(frame);
+    }
+  }
+  return truth;
+}
+
+std::string truth_to_json(const Truth& truth, double rate_hz) {
+  nlohmann::json times = nlohmann::json::array();
+  for (std::size_t f : truth.keypose_frames) times.push_back(static_cast<double>(f) / rate_hz);
+  const nlohmann::json doc = {
+      {"tempo_bpm", truth.tempo_bpm},
+      {"beats_s", truth.beats_s},
+      {"keyposes", {{"frames", truth.keypose_frames}, {"time_s", std::move(times)}}},
+      {"through_frames", truth.through_frames},
+      {"audio_offset_s", truth.audio_offset_s},
+      {"rate_hz", rate_hz},
+  };
+  return doc.dump(2) + "\n";
+}
+
+}  // namespace keypose::demo
