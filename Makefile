@@ -21,7 +21,8 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+demo: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target keypose_cli
 	@$(BUILD)/keypose demo --out $(DEMO_OUT)
 
 test: build

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -288,7 +289,17 @@ std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& r, const 
     files.emplace_back("latent_all_frames.csv", latent_csv(r, r.reduction.all_frames.get()));
   }
   files.insert(files.end(), extra.begin(), extra.end());
-  return write_files(out_dir, files);
+  std::vector<std::string> written = write_files(out_dir, files);
+  // A latent file of an earlier run whose basis this run does not have would contradict
+  // result.json: remove it (it is our own output, named by us).
+  for (const char* name : {"latent_keypose.csv", "latent_uniform.csv", "latent_all_frames.csv"}) {
+    const bool ours = std::any_of(files.begin(), files.end(), [&](const ExtraFile& f) { return f.first == name; });
+    if (!ours) {
+      std::error_code ec;
+      fs::remove(fs::path(out_dir) / name, ec);
+    }
+  }
+  return written;
 }
 
 }  // namespace keypose::report
