@@ -1,6 +1,7 @@
 // Goto's onset function (paper section 2.2, eq. 4 and the text after it):
 //
-//   p(t,f)  = |FFT(hann · x_t)|² / (Σ hann)²          spectral power of hop t, bin f
+//   p(t,f)  = |FFT(hann · x_t)|² / (Σ hann)²          spectral power of hop t, bin f (power), or
+//   p(t,b)  = log(1 + g · Σ_k w_bk |X_k| / Σ hann)    log magnitude of band b (log_bands)
 //   p'(t,f) = max(p(t−1,f), p(t−1,f−1), p(t−1,f+1))
 //   d(t,f)  = max(p(t,f), p(t+1,f)) − p'(t,f)   if min(p(t,f), p(t+1,f)) ≥ p'(t,f), else 0
 //   D(t)    = Σ_f d(t,f)
@@ -30,10 +31,11 @@ namespace keypose::beat {
 namespace {
 
 constexpr double kMinAnalysisRateHz = 4000.0;
-constexpr double kMaxAnalysisRateHz = 96000.0;
+constexpr double kMaxAnalysisRateHz = 192000.0;
+constexpr double kMinWindowS = 0.005;
+constexpr double kMaxWindowS = 0.5;
+constexpr double kMinHopS = 0.001;
 constexpr std::size_t kMinWindowFrames = 64;
-constexpr std::size_t kMaxWindowFrames = 16384;
-constexpr std::size_t kMinHopFrames = 16;
 
 std::string number(double v) {
   std::ostringstream ss;
@@ -47,23 +49,102 @@ std::size_t lead_frames(std::size_t window, std::size_t hop) noexcept {
   return window / 2 + hop / 2;
 }
 
+// Triangular bands, log-spaced: band centres c_i = min_hz · 2^(i / bpo), each band rising from
+// c_{i−1} to c_i and falling to c_{i+1}, sampled at the bin frequencies and normalised to unit
+// sum (a band is the weighted mean magnitude of its bins). Below the frequency where bands get
+// narrower than the bin spacing, several bands would weigh the same single bin: only the first
+// band of each peak bin is kept, so the lowest bands are single bins.
+struct Band {
+  std::size_t first = 0;
+  std::vector<float> weights;
+};
+
+std::vector<Band> make_bands(std::size_t n, double rate_hz, double bpo, double min_hz, double max_hz) {
+  const std::size_t bins = n / 2 + 1;
+  const double bin_hz = rate_hz / static_cast<double>(n);
+  const double top = std::min(max_hz, 0.5 * rate_hz);
+  std::vector<Band> bands;
+  std::size_t last_peak = static_cast<std::size_t>(-1);
+  for (int i = 1;; ++i) {
+    const double lo = min_hz * std::exp2((i - 1) / bpo);
+    const double c = min_hz * std::exp2(i / bpo);
+    const double hi = min_hz * std::exp2((i + 1) / bpo);
+    if (hi > top) break;
+    Band band;
+    std::size_t peak = 0;
+    float peak_w = 0.0f;
+    double sum = 0.0;
+    std::vector<float> w;
+    for (std::size_t k = static_cast<std::size_t>(std::floor(lo / bin_hz)); k < bins; ++k) {
+      const double f = static_cast<double>(k) * bin_hz;
+      if (f >= hi) break;
+      const double v = f <= c ? (f - lo) / (c - lo) : (hi - f) / (hi - c);
+      if (v <= 0.0) {
+        if (w.empty()) continue;
+        w.push_back(0.0f);
+        continue;
+      }
+      if (w.empty()) band.first = k;
+      w.push_back(static_cast<float>(v));
+      sum += v;
+      if (static_cast<float>(v) > peak_w) {
+        peak_w = static_cast<float>(v);
+        peak = k;
+      }
+    }
+    if (w.empty() || peak == last_peak) continue;
+    while (!w.empty() && w.back() == 0.0f) w.pop_back();
+    for (float& x : w) x = static_cast<float>(x / sum);
+    band.weights = std::move(w);
+    bands.push_back(std::move(band));
+    last_peak = peak;
+  }
+  return bands;
+}
+
 }  // namespace
 
+const char* to_string(Spectrum spectrum) noexcept {
+  return spectrum == Spectrum::log_bands ? "log_bands" : "power";
+}
+
+std::size_t OnsetOptions::window_frames(double rate_hz) const noexcept {
+  const double target = std::max(1.0, window_s * rate_hz);
+  // The power of two nearest in ratio.
+  const auto e = static_cast<int>(std::lround(std::log2(target)));
+  return std::max(kMinWindowFrames, std::size_t{1} << std::clamp(e, 0, 30));
+}
+
+std::size_t OnsetOptions::hop_frames(double rate_hz) const noexcept {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(hop_s * rate_hz)));
+}
+
 void OnsetOptions::validate() const {
-  if (!(analysis_rate_hz >= kMinAnalysisRateHz && analysis_rate_hz <= kMaxAnalysisRateHz)) {
-    throw OptionError("analysis_rate_hz: must be in [" + number(kMinAnalysisRateHz) + ", " +
-                      number(kMaxAnalysisRateHz) + "] Hz, got " + number(analysis_rate_hz));
+  if (!(analysis_rate_hz == 0.0 ||
+        (analysis_rate_hz >= kMinAnalysisRateHz && analysis_rate_hz <= kMaxAnalysisRateHz))) {
+    throw OptionError("analysis_rate_hz: must be 0 (the file's rate) or in [" +
+                      number(kMinAnalysisRateHz) + ", " + number(kMaxAnalysisRateHz) +
+                      "] Hz, got " + number(analysis_rate_hz));
   }
-  if (window_frames < kMinWindowFrames || window_frames > kMaxWindowFrames ||
-      !std::has_single_bit(window_frames)) {
-    throw OptionError("window_frames: must be a power of two in [" +
-                      std::to_string(kMinWindowFrames) + ", " + std::to_string(kMaxWindowFrames) +
-                      "], got " + std::to_string(window_frames));
+  if (!(window_s >= kMinWindowS && window_s <= kMaxWindowS)) {
+    throw OptionError("window_s: must be in [" + number(kMinWindowS) + ", " + number(kMaxWindowS) +
+                      "] s, got " + number(window_s));
   }
-  if (hop_frames < kMinHopFrames || hop_frames > window_frames) {
-    throw OptionError("hop_frames: must be in [" + std::to_string(kMinHopFrames) +
-                      ", window_frames = " + std::to_string(window_frames) + "], got " +
-                      std::to_string(hop_frames));
+  if (!(hop_s >= kMinHopS && hop_s <= window_s)) {
+    throw OptionError("hop_s: must be in [" + number(kMinHopS) + " s, window_s = " +
+                      number(window_s) + " s], got " + number(hop_s));
+  }
+  if (spectrum == Spectrum::log_bands) {
+    if (!(log_gain > 0.0 && log_gain <= 1e9)) {
+      throw OptionError("log_gain: must be in (0, 1e9], got " + number(log_gain));
+    }
+    if (!(bands_per_octave >= 1.0 && bands_per_octave <= 48.0)) {
+      throw OptionError("bands_per_octave: must be in [1, 48], got " + number(bands_per_octave));
+    }
+    if (!(min_hz >= 10.0 && min_hz < max_hz)) {
+      throw OptionError("min_hz: must be in [10, max_hz = " + number(max_hz) + "), got " +
+                        number(min_hz));
+    }
   }
 }
 
@@ -75,28 +156,42 @@ struct GotoOnset::Impl {
   std::size_t hop;
   std::size_t bins;
   double value_rate_hz;
+  double time_offset_s;
+  Spectrum kind;
+  float log_gain;
+  std::vector<Band> bands;                    // log_bands only
+  std::size_t width;                          // values of p per spectrum: bins or bands
   std::unique_ptr<detail::PowerSpectrum> fft;
   std::vector<float> window;                  // periodic Hann, peak 1 at n/2
   float power_scale;                          // 1 / (Σ hann)²: a full-scale sine peaks near 0.25
   std::vector<float> buffer;                  // the last n + hop virtual samples, ending at `count`
   std::vector<float> frame;                   // windowed frame handed to the FFT
+  std::vector<float> power;                   // |X|² of the last frame (log_bands only)
   std::array<std::vector<float>, 3> spectra;  // p of virtual windows s−2, s−1, s (ring by s % 3)
   std::uint64_t count;                        // virtual samples so far
   std::uint64_t next_end;                     // virtual end of the next window to analyse
   std::uint64_t windows_done = 0;             // virtual windows analysed
   bool finished = false;
 
-  explicit Impl(const OnsetOptions& options)
-      : n(options.window_frames),
-        hop(options.hop_frames),
-        bins(options.window_frames / 2 + 1),
-        value_rate_hz(options.analysis_rate_hz / static_cast<double>(options.hop_frames)),
-        fft(detail::make_power_spectrum(options.window_frames)),
-        window(options.window_frames),
-        buffer(options.window_frames + options.hop_frames, 0.0f),
-        frame(options.window_frames),
-        count(lead_frames(options.window_frames, options.hop_frames) + options.hop_frames),
-        next_end(options.window_frames) {
+  Impl(const OnsetOptions& options, double rate_hz)
+      : n(options.window_frames(rate_hz)),
+        hop(options.hop_frames(rate_hz)),
+        bins(n / 2 + 1),
+        value_rate_hz(options.value_rate_hz(rate_hz)),
+        time_offset_s(options.value_time_offset_s(rate_hz)),
+        kind(options.spectrum),
+        log_gain(static_cast<float>(options.log_gain)),
+        fft(detail::make_power_spectrum(n)),
+        window(n),
+        buffer(n + hop, 0.0f),
+        frame(n),
+        count(lead_frames(n, hop) + hop),
+        next_end(n) {
+    if (hop > n) {
+      throw OptionError("hop_s: " + number(options.hop_s) + " s is " + std::to_string(hop) +
+                        " samples at " + number(rate_hz) + " Hz, longer than the " +
+                        std::to_string(n) + "-sample window");
+    }
     double sum = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       const double w = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * static_cast<double>(k) /
@@ -105,7 +200,18 @@ struct GotoOnset::Impl {
       sum += w;
     }
     power_scale = static_cast<float>(1.0 / (sum * sum));
-    for (auto& s : spectra) s.assign(bins, 0.0f);
+    width = bins;
+    if (kind == Spectrum::log_bands) {
+      bands = make_bands(n, rate_hz, options.bands_per_octave, options.min_hz, options.max_hz);
+      if (bands.empty()) {
+        throw OptionError("min_hz/max_hz: no band of " + number(options.bands_per_octave) +
+                          " per octave fits between " + number(options.min_hz) + " Hz and " +
+                          number(std::min(options.max_hz, 0.5 * rate_hz)) + " Hz");
+      }
+      width = bands.size();
+      power.assign(bins, 0.0f);
+    }
+    for (auto& sp : spectra) sp.assign(width, 0.0f);
     float unused = 0.0f;
     analyse_complete_windows(unused);  // the leading windows that hold only zeros
   }
@@ -122,6 +228,23 @@ struct GotoOnset::Impl {
     count += hop;
   }
 
+  // p of the frame just windowed, into `p`.
+  void spectrum_of_frame(std::vector<float>& p) {
+    if (kind == Spectrum::power) {
+      fft->compute(frame, p);
+      for (float& v : p) v *= power_scale;
+      return;
+    }
+    fft->compute(frame, power);
+    for (float& v : power) v = std::sqrt(v * power_scale);  // |X| / Σ hann
+    for (std::size_t b = 0; b < bands.size(); ++b) {
+      const Band& band = bands[b];
+      float m = 0.0f;
+      for (std::size_t k = 0; k < band.weights.size(); ++k) m += band.weights[k] * power[band.first + k];
+      p[b] = std::log1p(log_gain * m);
+    }
+  }
+
   // Analyses every window that the stream now holds; true when that completed a D value.
   bool analyse_complete_windows(float& value) {
     bool produced = false;
@@ -129,9 +252,7 @@ struct GotoOnset::Impl {
       assert(count - next_end < hop || windows_done == 0);
       const std::size_t start = buffer.size() - static_cast<std::size_t>(count - next_end) - n;
       for (std::size_t k = 0; k < n; ++k) frame[k] = buffer[start + k] * window[k];
-      std::vector<float>& p = spectra[windows_done % 3];
-      fft->compute(frame, p);
-      for (float& v : p) v *= power_scale;
+      spectrum_of_frame(spectra[windows_done % 3]);
       ++windows_done;
       next_end += hop;
       if (windows_done >= 3) {
@@ -150,10 +271,10 @@ struct GotoOnset::Impl {
     const std::vector<float>& now = spectra[(s - 1) % 3];     // p(t)
     const std::vector<float>& after = spectra[s % 3];         // p(t+1)
     double sum = 0.0;
-    for (std::size_t f = 0; f < bins; ++f) {
+    for (std::size_t f = 0; f < width; ++f) {
       float previous = before[f];  // p'(t,f)
       if (f > 0) previous = std::max(previous, before[f - 1]);
-      if (f + 1 < bins) previous = std::max(previous, before[f + 1]);
+      if (f + 1 < width) previous = std::max(previous, before[f + 1]);
       const float a = now[f];
       const float b = after[f];
       if (std::min(a, b) >= previous) sum += static_cast<double>(std::max(a, b) - previous);
@@ -162,9 +283,14 @@ struct GotoOnset::Impl {
   }
 };
 
-GotoOnset::GotoOnset(const OnsetOptions& options) {
+GotoOnset::GotoOnset(const OnsetOptions& options, double rate_hz) {
   options.validate();
-  impl_ = std::make_unique<Impl>(options);
+  if (!(rate_hz >= kMinAnalysisRateHz && rate_hz <= kMaxAnalysisRateHz)) {
+    throw OptionError("analysis rate: must be in [" + number(kMinAnalysisRateHz) + ", " +
+                      number(kMaxAnalysisRateHz) + "] Hz, got " + number(rate_hz) +
+                      " (set analysis_rate_hz to resample)");
+  }
+  impl_ = std::make_unique<Impl>(options, rate_hz);
 }
 
 GotoOnset::~GotoOnset() = default;
@@ -190,12 +316,18 @@ bool GotoOnset::flush(float& value) {
 
 std::size_t GotoOnset::hop_frames() const noexcept { return impl_->hop; }
 
+std::size_t GotoOnset::window_frames() const noexcept { return impl_->n; }
+
+std::size_t GotoOnset::bands() const noexcept { return impl_->width; }
+
 double GotoOnset::value_rate_hz() const noexcept { return impl_->value_rate_hz; }
+
+double GotoOnset::time_offset_s() const noexcept { return impl_->time_offset_s; }
 
 namespace detail {
 
-OnsetStream::OnsetStream(const OnsetOptions& options)
-    : onset_(options), hop_(options.hop_frames, 0.0f) {}
+OnsetStream::OnsetStream(const OnsetOptions& options, double rate_hz)
+    : onset_(options, rate_hz), hop_(onset_.hop_frames(), 0.0f) {}
 
 void OnsetStream::write(std::span<const float> samples) {
   written_ += samples.size();
@@ -232,16 +364,17 @@ std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
     throw InputError("signal: sample rate must be a positive number, got " + number(rate_hz) +
                      " Hz");
   }
-  detail::OnsetStream stream(options);
-  if (rate_hz == options.analysis_rate_hz) {
+  const double analysis_rate_hz = options.rate_for(rate_hz);
+  detail::OnsetStream stream(options, analysis_rate_hz);
+  if (rate_hz == analysis_rate_hz) {
     stream.write(mono);
     return stream.finish();
   }
-  if (!audio::detail::Resampler::supports(rate_hz, options.analysis_rate_hz)) {
+  if (!audio::detail::Resampler::supports(rate_hz, analysis_rate_hz)) {
     throw InputError("signal: cannot resample from " + number(rate_hz) + " Hz to " +
-                     number(options.analysis_rate_hz) + " Hz");
+                     number(analysis_rate_hz) + " Hz");
   }
-  audio::detail::Resampler resampler(rate_hz, options.analysis_rate_hz);
+  audio::detail::Resampler resampler(rate_hz, analysis_rate_hz);
   constexpr std::size_t kBlock = 8192;
   std::vector<float> scratch(
       static_cast<std::size_t>(std::ceil(static_cast<double>(kBlock) * resampler.ratio())) + 64);

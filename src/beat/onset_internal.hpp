@@ -13,7 +13,10 @@ namespace keypose::beat::detail {
 /// Only D (one float per hop) grows; nothing else is allocated after construction.
 class OnsetStream {
  public:
-  explicit OnsetStream(const OnsetOptions& options);
+  OnsetStream(const OnsetOptions& options, double rate_hz);
+
+  double value_rate_hz() const noexcept { return onset_.value_rate_hz(); }
+  double time_offset_s() const noexcept { return onset_.time_offset_s(); }
 
   /// Appends samples (any count).
   void write(std::span<const float> samples);

@@ -14,12 +14,14 @@
 #include "keypose/beat/tracker.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <cstddef>
 #include <sstream>
 #include <string>
 #include <utility>
 
+#include "beat/hmm_internal.hpp"
 #include "beat/onset_internal.hpp"
 #include "keypose/audio/decode.hpp"
 #include "keypose/error.hpp"
@@ -45,6 +47,36 @@ constexpr double kAutocorrelationSmoothingValues = 2.0;
 /// made of accents that straddle beats (the 3+3+2 of Latin rhythms) does not. Measured on the
 /// shared beat set: mean F 0.681 with the autocorrelation alone, 0.718 with the comb.
 constexpr std::size_t kCombMultiples = 4;
+/// Dynamic mode: the tempo prior of step 1, a log-Gaussian over the period centred at 120 BPM
+/// with a standard deviation of one octave (Ellis 2007; librosa's defaults): the listener's
+/// preferred beat rate (Moelants 2002: ≈ 120 BPM), broad enough to leave the choice to the music.
+constexpr double kPriorCentreBpm = 120.0;
+constexpr double kPriorOctaves = 1.0;
+/// With a tempo hint, the prior is centred at the hint and narrower.
+constexpr double kHintPriorOctaves = 0.3;
+/// Dynamic mode: when the comb score (prior applied) of half or twice the chosen period comes
+/// within kTieRatio of the best, the prior has not decided between the levels; the pulse train
+/// (weighted by the prior) that explains D best decides. kLevelTolerance: how far from an exact
+/// 2:1 the other level's peak may lie.
+constexpr double kTieRatio = 0.9;
+constexpr double kLevelTolerance = 0.04;
+/// Dynamic mode: the HMM's periods span step 1's period ×/÷ this factor.
+constexpr double kDriftFactor = 1.15;
+/// Dynamic mode: local tempo windows (length, step) and the width of their prior around the
+/// global period, octaves.
+constexpr double kLocalWindowS = 10.0;
+constexpr double kLocalStepS = 2.5;
+constexpr double kLocalPriorOctaves = 0.25;
+/// Dynamic mode: D is scaled by this quantile of its values to give the HMM's activation.
+constexpr double kActivationQuantile = 0.99;
+/// Dynamic mode: the activation is at most this: even the strongest onset keeps a probability of
+/// 1 − kActivationCeiling of not being a beat (syncopation, off-beat accents), so that one loud
+/// off-beat onset costs the path log((1 − 0.7) / 15) ≈ −3.9 instead of log(0) (docs/beat.md).
+constexpr float kActivationCeiling = 0.7f;
+/// Dynamic mode: leading and trailing beats with an activation below this are dropped.
+constexpr float kMinEdgeActivation = 0.02f;
+/// Step 1 evaluates the comb on a grid of lags this fine (onset values).
+constexpr double kLagGridStep = 0.25;
 /// Step 2 searches periods within this fraction of the autocorrelation's period.
 constexpr double kPeriodSearchFraction = 0.02;
 /// Neighbouring periods of the coarse grid drift apart by at most this many hops over the whole
@@ -87,15 +119,11 @@ double pulse_correlation(std::span<const float> d, double period, double phase) 
   return pulses == 0 ? 0.0 : sum / std::sqrt(static_cast<double>(pulses));
 }
 
-// D − mean(D), smoothed by a Gaussian of `sigma` onset values (none when sigma is 0).
-std::vector<double> centred_smoothed(std::span<const float> d, double sigma) {
-  const std::size_t k = d.size();
-  double mean = 0.0;
-  for (float v : d) mean += static_cast<double>(v);
-  mean /= static_cast<double>(k);
-  std::vector<double> x(k);
-  for (std::size_t t = 0; t < k; ++t) x[t] = static_cast<double>(d[t]) - mean;
-  if (!(sigma > 0.0)) return x;
+// x smoothed by a Gaussian of `sigma` values (a copy when sigma is 0), normalised over the part
+// of the kernel inside the signal, so the ends are not damped.
+std::vector<double> smoothed(std::span<const double> x, double sigma) {
+  const std::size_t k = x.size();
+  if (!(sigma > 0.0)) return {x.begin(), x.end()};
   const auto radius = static_cast<std::size_t>(std::ceil(3.0 * sigma));
   std::vector<double> kernel(2 * radius + 1);
   for (std::size_t i = 0; i < kernel.size(); ++i) {
@@ -104,7 +132,6 @@ std::vector<double> centred_smoothed(std::span<const float> d, double sigma) {
   }
   std::vector<double> y(k, 0.0);
   for (std::size_t t = 0; t < k; ++t) {
-    // Normalised over the part of the kernel inside the signal, so the ends are not damped.
     double sum = 0.0;
     double weight = 0.0;
     const std::size_t from = t >= radius ? t - radius : 0;
@@ -117,6 +144,16 @@ std::vector<double> centred_smoothed(std::span<const float> d, double sigma) {
     y[t] = sum / weight;
   }
   return y;
+}
+
+// D − mean(D), smoothed by a Gaussian of `sigma` onset values (none when sigma is 0).
+std::vector<double> centred_smoothed(std::span<const float> d, double sigma) {
+  double mean = 0.0;
+  for (float v : d) mean += static_cast<double>(v);
+  mean /= static_cast<double>(d.size());
+  std::vector<double> x(d.size());
+  for (std::size_t t = 0; t < d.size(); ++t) x[t] = static_cast<double>(d[t]) - mean;
+  return smoothed(std::span<const double>(x), sigma);
 }
 
 // Biased autocorrelation a(L) = Σ_t x(t) x(t + L) / K for lags first … last (a[L]; the others
@@ -190,8 +227,216 @@ double confidence_of(std::span<const float> d, const PulseTrain& best) {
   return std::clamp(1.0 - mean / best.correlation, 0.0, 1.0);
 }
 
-BeatResult track(std::vector<float> onset, double onset_rate_hz, double duration_s,
-                 const TrackOptions& options) {
+struct PeriodPeak {
+  double period = 0.0;  // onset values
+  double value = 0.0;   // comb score at the peak (prior applied)
+  bool found = false;   // a local maximum inside the range (else the range's strongest lag)
+  double grid_start = 0.0;     // lag of scores[0]
+  std::vector<double> scores;  // comb score (prior applied) on the lag grid; −∞ outside the range
+};
+
+// The highest comb score on the grid within ×/÷ (1 + tolerance) of `lag`.
+double score_near(const PeriodPeak& peak, double lag, double tolerance) {
+  double best = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < peak.scores.size(); ++k) {
+    const double l = peak.grid_start + static_cast<double>(k) * kLagGridStep;
+    if (l >= lag / (1.0 + tolerance) && l <= lag * (1.0 + tolerance)) best = std::max(best, peak.scores[k]);
+  }
+  return best;
+}
+
+// The strongest peak of the metrical comb s(L) = Σ_{m=1..kCombMultiples} a(mL) over the lags of
+// [lag_min, lag_max], optionally weighted by a log-Gaussian tempo prior centred at
+// `prior_centre` (onset values; 0 = none) with `prior_octaves` standard deviation. The comb is
+// evaluated on a grid of kLagGridStep onset values, a(·) interpolated linearly: at whole lags
+// only, a period between two lags would be read ever further off its multiples (4L is up to
+// 2 values from 4τ). Each local maximum is refined by the parabola through it and its grid
+// neighbours; peaks are compared by the parabola's vertex.
+PeriodPeak strongest_period(std::span<const float> d, double lag_min, double lag_max,
+                            double prior_centre, double prior_octaves) {
+  const double grid_start = std::max(1.0, std::floor(lag_min) - 1.0);
+  const double grid_end = std::ceil(lag_max) + 1.0;
+  const auto top = static_cast<std::size_t>(std::ceil(grid_end * kCombMultiples)) + 1;
+  const std::vector<double> x = centred_smoothed(d, kAutocorrelationSmoothingValues);
+  const auto first_whole = static_cast<std::size_t>(grid_start);
+  const std::vector<double> a = autocorrelation(x, first_whole, top);
+  const auto at = [&](double lag) {
+    const auto i = static_cast<std::size_t>(lag);
+    const double frac = lag - static_cast<double>(i);
+    return i + 1 < a.size() ? a[i] + frac * (a[i + 1] - a[i]) : 0.0;
+  };
+  const auto points = static_cast<std::size_t>((grid_end - grid_start) / kLagGridStep) + 1;
+  PeriodPeak peak;
+  peak.grid_start = grid_start;
+  peak.scores.assign(points, 0.0);
+  std::vector<double>& sc = peak.scores;
+  for (std::size_t k = 0; k < points; ++k) {
+    const double lag = grid_start + static_cast<double>(k) * kLagGridStep;
+    for (std::size_t m = 1; m <= kCombMultiples; ++m) sc[k] += at(lag * static_cast<double>(m));
+    if (prior_centre > 0.0) {
+      const double octaves = std::log2(lag / prior_centre) / prior_octaves;
+      sc[k] *= std::exp(-0.5 * octaves * octaves);
+    }
+  }
+  const auto lag_of = [&](std::size_t k) { return grid_start + static_cast<double>(k) * kLagGridStep; };
+  peak.period = 0.5 * (lag_min + lag_max);
+  peak.value = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k + 1 < points; ++k) {
+    if (lag_of(k) < lag_min || lag_of(k) > lag_max) continue;
+    if (!(sc[k] > sc[k - 1] && sc[k] >= sc[k + 1])) continue;
+    const double curvature = sc[k - 1] - 2.0 * sc[k] + sc[k + 1];
+    const double offset =
+        curvature < 0.0 ? std::clamp(0.5 * (sc[k - 1] - sc[k + 1]) / curvature, -0.5, 0.5) : 0.0;
+    const double vertex = sc[k] - 0.25 * (sc[k - 1] - sc[k + 1]) * offset;
+    if (!peak.found || vertex > peak.value) {
+      peak.found = true;
+      peak.value = vertex;
+      peak.period = std::clamp(lag_of(k) + offset * kLagGridStep, lag_min, lag_max);
+    }
+  }
+  if (!peak.found) {
+    for (std::size_t k = 0; k < points; ++k) {
+      if (lag_of(k) < lag_min || lag_of(k) > lag_max) continue;
+      if (sc[k] > peak.value) {
+        peak.value = sc[k];
+        peak.period = lag_of(k);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < points; ++k) {
+    if (lag_of(k) < lag_min || lag_of(k) > lag_max) sc[k] = -std::numeric_limits<double>::infinity();
+  }
+  return peak;
+}
+
+// Dynamic mode, after step 1: an HMM over beat period × position (hmm_internal.hpp), with
+// periods within ×/÷ kDriftFactor of step 1's period (the tempo may drift that far; metrical
+// level changes are left out, the prior has chosen the level). The activation is D scaled by
+// its kActivationQuantile quantile, clipped to [0, 1] and scaled by kActivationCeiling.
+void track_dynamic(std::span<const float> d, double period, double lag_min, double lag_max,
+                   BeatResult& result) {
+  // The activation: D scaled by its kActivationQuantile quantile, clipped to 1 and scaled by
+  // the ceiling.
+  std::vector<float> sorted(d.begin(), d.end());
+  const auto q = static_cast<std::size_t>(kActivationQuantile * static_cast<double>(sorted.size() - 1));
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(q), sorted.end());
+  const float scale = sorted[q] > 0.0f ? sorted[q] : *std::max_element(d.begin(), d.end());
+  std::vector<float> activation(d.size());
+  for (std::size_t t = 0; t < d.size(); ++t) {
+    activation[t] = kActivationCeiling * std::min(1.0f, d[t] / scale);
+  }
+
+  // Local tempo: the comb's peak in overlapping windows, with a narrow prior at the global
+  // period (same metrical level). The HMM's period range covers every local period, ×/÷ the
+  // drift factor: a song that changes tempo is followed, a steady one keeps a narrow range.
+  double low = period, high = period;
+  const auto window = static_cast<std::size_t>(kLocalWindowS * result.onset_rate_hz);
+  const auto step = static_cast<std::size_t>(kLocalStepS * result.onset_rate_hz);
+  if (d.size() > window + step) {
+    std::vector<double> local;
+    for (std::size_t start = 0; start + window <= d.size(); start += step) {
+      const PeriodPeak p = strongest_period(d.subspan(start, window), std::max(lag_min, period / 2.0),
+                                            std::min(lag_max, period * 2.0), period, kLocalPriorOctaves);
+      if (p.found && p.value > 0.0) local.push_back(p.period);
+    }
+    if (!local.empty()) {
+      std::sort(local.begin(), local.end());
+      low = std::min(low, local[local.size() / 10]);
+      high = std::max(high, local[local.size() - 1 - local.size() / 10]);
+    }
+  }
+  detail::HmmOptions hmm;
+  hmm.min_period = static_cast<std::size_t>(
+      std::max(std::ceil(lag_min), std::floor(low / kDriftFactor)));
+  hmm.max_period = static_cast<std::size_t>(
+      std::min(std::floor(lag_max), std::ceil(high * kDriftFactor)));
+  hmm.min_period = std::max<std::size_t>(hmm.min_period, 2);
+  hmm.max_period = std::max(hmm.max_period, hmm.min_period);
+  const detail::HmmBeats beats = detail::decode_beats(activation, hmm);
+
+  const double rate = result.onset_rate_hz;
+  // Beats before the first and after the last onset of substance (a silent intro or outro,
+  // where the model only counts on) are dropped; beats inside the music are all kept, rests
+  // included.
+  std::size_t first = 0, last = beats.frames.size();
+  while (first < last && activation[beats.frames[first]] < kMinEdgeActivation) ++first;
+  while (last > first && activation[beats.frames[last - 1]] < kMinEdgeActivation) --last;
+  std::vector<std::size_t> kept;
+  for (std::size_t i = first; i < last; ++i) {
+    // Sub-hop position: the vertex of the parabola through D around the beat's peak.
+    const std::size_t f = beats.frames[i];
+    double shift = 0.0;
+    if (f > 0 && f + 1 < d.size()) {
+      const double l = d[f - 1], c = d[f], r = d[f + 1];
+      const double curvature = l - 2.0 * c + r;
+      if (c >= l && c >= r && curvature < 0.0) shift = std::clamp(0.5 * (l - r) / curvature, -0.5, 0.5);
+    }
+    const double t = result.onset_start_s + (static_cast<double>(f) + shift) / rate;
+    if (t < 0.0 || t > result.duration_s) continue;
+    result.beats_s.push_back(t);
+    result.tempo_curve.push_back({t, 60.0 * rate / static_cast<double>(beats.periods[i])});
+    kept.push_back(f);
+  }
+  // Confidence: how much stronger D is on the beats than half-way between them,
+  // 1 − mean(off-beat) / mean(on-beat), each the largest D within a hop of the position.
+  const auto around = [&](std::size_t f) {
+    float m = d[f];
+    if (f > 0) m = std::max(m, d[f - 1]);
+    if (f + 1 < d.size()) m = std::max(m, d[f + 1]);
+    return static_cast<double>(m);
+  };
+  double on = 0.0, off = 0.0;
+  for (std::size_t i = 0; i + 1 < kept.size(); ++i) {
+    on += around(kept[i]);
+    off += around((kept[i] + kept[i + 1]) / 2);
+  }
+  const double contrast = on > 0.0 ? std::clamp(1.0 - off / on, 0.0, 1.0) : 0.0;
+  // … times how periodic D is at the tracked period: the autocorrelation of D − mean at the
+  // median period and its multiples, relative to its value at lag 0 (≈ 0 for noise, ≈ 1 for a
+  // metronome). Contrast alone is biased upwards on noise: the path picks the noise's peaks.
+  double periodicity = 0.0;
+  if (kept.size() >= 2) {
+    std::vector<double> intervals;
+    for (std::size_t i = 1; i < kept.size(); ++i) intervals.push_back(static_cast<double>(kept[i] - kept[i - 1]));
+    std::nth_element(intervals.begin(), intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2),
+                     intervals.end());
+    const double tau = intervals[intervals.size() / 2];
+    const std::vector<double> x = centred_smoothed(d, kAutocorrelationSmoothingValues);
+    const auto lag_product = [&](std::size_t lag) {
+      double sum = 0.0;
+      for (std::size_t t = 0; t + lag < x.size(); ++t) sum += x[t] * x[t + lag];
+      return sum;
+    };
+    const double zero = lag_product(0);
+    double comb = 0.0;
+    for (std::size_t m = 1; m <= kCombMultiples; ++m) {
+      const double lag = tau * static_cast<double>(m);
+      const auto lo = static_cast<std::size_t>(lag);
+      const double frac = lag - static_cast<double>(lo);
+      comb += (1.0 - frac) * lag_product(lo) + frac * lag_product(lo + 1);
+    }
+    periodicity = zero > 0.0 ? std::clamp(comb / (static_cast<double>(kCombMultiples) * zero), 0.0, 1.0) : 0.0;
+  }
+  result.confidence = contrast * periodicity;
+
+  // The overall tempo: the median inter-beat interval.
+  if (result.beats_s.size() >= 2) {
+    std::vector<double> intervals;
+    for (std::size_t i = 1; i < result.beats_s.size(); ++i) {
+      intervals.push_back(result.beats_s[i] - result.beats_s[i - 1]);
+    }
+    std::nth_element(intervals.begin(), intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2),
+                     intervals.end());
+    result.period_s = intervals[intervals.size() / 2];
+  } else {
+    result.period_s = period / rate;
+  }
+  result.tempo_bpm = 60.0 / result.period_s;
+  result.phase_s = result.beats_s.empty() ? 0.0 : result.beats_s.front();
+}
+
+BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_start_s,
+                 double duration_s, const TrackOptions& options) {
   options.validate();
   if (!(onset_rate_hz > 0.0) || !std::isfinite(onset_rate_hz)) {
     throw InputError("onset function: rate must be a positive number, got " +
@@ -214,6 +459,7 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double duration
 
   BeatResult result;
   result.onset_rate_hz = onset_rate_hz;
+  result.onset_start_s = onset_start_s;
   result.duration_s = duration_s;
   const auto give_up = [&](std::string warning) {
     result.warnings.push_back(std::move(warning));
@@ -233,51 +479,49 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double duration
     return give_up("silent: the onset function is zero everywhere; no beats");
   }
 
-  // Step 1: the highest peak of the metrical comb over the autocorrelation (kCombMultiples)
-  // among the lags of the tempo range. Each local maximum is refined by the parabola through it and its neighbours, and the peaks are
-  // compared by the parabola's vertex, not by their value at a whole lag.
-  const auto first_lag = static_cast<std::size_t>(std::ceil(lag_min));
-  const auto last_lag = static_cast<std::size_t>(std::floor(lag_max));
-  const std::vector<double> x = centred_smoothed(d, kAutocorrelationSmoothingValues);
-  const std::size_t top_lag = std::max(first_lag, last_lag + 1);
-  const std::vector<double> a = autocorrelation(x, first_lag - 1, top_lag * kCombMultiples);
-  // The metrical comb: the autocorrelation at a lag and at its first multiples.
-  std::vector<double> sc(top_lag + 1, 0.0);
-  for (std::size_t lag = first_lag - 1; lag <= top_lag; ++lag) {
-    for (std::size_t m = 1; m <= kCombMultiples; ++m) sc[lag] += a[lag * m];
-  }
-  double period = 0.5 * (lag_min + lag_max);
-  double peak_value = std::max(sc[first_lag - 1], sc[first_lag]);
-  bool found = false;
-  for (std::size_t lag = first_lag; lag <= last_lag; ++lag) {
-    if (!(sc[lag] > sc[lag - 1] && sc[lag] >= sc[lag + 1])) continue;
-    const double curvature = sc[lag - 1] - 2.0 * sc[lag] + sc[lag + 1];
-    const double offset =
-        curvature < 0.0 ? std::clamp(0.5 * (sc[lag - 1] - sc[lag + 1]) / curvature, -0.5, 0.5) : 0.0;
-    const double vertex = sc[lag] - 0.25 * (sc[lag - 1] - sc[lag + 1]) * offset;
-    if (!found || vertex > peak_value) {
-      found = true;
-      peak_value = vertex;
-      period = std::clamp(static_cast<double>(lag) + offset, lag_min, lag_max);
-    }
-  }
-  if (!found && first_lag <= last_lag) {
-    std::size_t peak = first_lag;
-    for (std::size_t lag = first_lag; lag <= last_lag; ++lag) {
-      if (sc[lag] > sc[peak]) peak = lag;
-    }
-    peak_value = sc[peak];
-    period = static_cast<double>(peak);
-  }
+  // Step 1: the period of the strongest metrical comb (with the tempo prior in dynamic mode).
+  const double prior_centre_bpm = options.tempo_hint_bpm > 0.0 ? options.tempo_hint_bpm
+                                  : options.mode == TempoMode::dynamic ? kPriorCentreBpm
+                                                                       : 0.0;
+  const double prior_octaves = options.tempo_hint_bpm > 0.0 ? kHintPriorOctaves : kPriorOctaves;
+  const PeriodPeak peak = strongest_period(
+      d, lag_min, lag_max,
+      prior_centre_bpm > 0.0 ? onset_rate_hz * 60.0 / prior_centre_bpm : 0.0, prior_octaves);
+  const double period = peak.period;
+  const double peak_value = peak.value;
+  const bool found = peak.found;
   if (!(peak_value > 0.0)) {
     return give_up(
         "no periodicity: the autocorrelation of the onset function is not positive at any "
         "period of the tempo range; no beats");
   }
-  if (!found && first_lag <= last_lag) {
+  if (!found) {
     result.warnings.push_back("the autocorrelation of the onset function has no peak within [" +
                               number(options.min_bpm) + ", " + number(options.max_bpm) +
                               "] BPM; the strongest lag, at the edge of the range, was used");
+  }
+  if (options.mode == TempoMode::dynamic) {
+    // Octave check: the level among P/2, P, 2P whose pulse train, weighted by the prior,
+    // explains D best (see step 2 below for the pulse-train correlation).
+    double level = period;
+    double level_score = -1.0;
+    for (const double factor : {1.0, 0.5, 2.0}) {
+      const double p = period * factor;
+      if (p < lag_min || p > lag_max) continue;
+      if (factor != 1.0 && !(score_near(peak, p, kLevelTolerance) >= kTieRatio * peak_value)) continue;
+      const double lo = std::max(lag_min, p * (1.0 - kPeriodSearchFraction));
+      const double hi = std::min(lag_max, p * (1.0 + kPeriodSearchFraction));
+      const PulseTrain train = refine_period_phase(d, p, lo, hi);
+      const double octaves = std::log2(train.period / (onset_rate_hz * 60.0 / prior_centre_bpm)) / prior_octaves;
+      const double score = train.correlation * std::exp(-0.5 * octaves * octaves);
+      if (score > level_score) {
+        level_score = score;
+        level = train.period;
+      }
+    }
+    track_dynamic(d, level, lag_min, lag_max, result);
+    result.onset = std::move(onset);
+    return result;
   }
 
   // Step 2: period and phase together, within ±2 % of step 1's period and of its double and
@@ -296,18 +540,24 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double duration
   // Step 3: beats over the whole signal.
   result.period_s = best.period / onset_rate_hz;
   result.tempo_bpm = 60.0 / result.period_s;
-  result.phase_s = best.phase / onset_rate_hz;
+  result.phase_s = onset_start_s + best.phase / onset_rate_hz;
+  if (result.phase_s >= result.period_s) result.phase_s -= result.period_s;
   result.confidence = confidence_of(d, best);
   for (std::size_t i = 0;; ++i) {
     const double t = result.phase_s + static_cast<double>(i) * result.period_s;
     if (t > duration_s) break;
     result.beats_s.push_back(t);
+    result.tempo_curve.push_back({t, result.tempo_bpm});
   }
   result.onset = std::move(onset);
   return result;
 }
 
 }  // namespace
+
+const char* to_string(TempoMode mode) noexcept {
+  return mode == TempoMode::dynamic ? "dynamic" : "constant";
+}
 
 void TrackOptions::validate() const {
   onset.validate();
@@ -320,40 +570,45 @@ void TrackOptions::validate() const {
                       number(min_bpm) + ", " + number(kMaxBpmLimit) + "] beat/min, got " +
                       number(max_bpm));
   }
+  if (tempo_hint_bpm != 0.0 && !(tempo_hint_bpm >= min_bpm && tempo_hint_bpm <= max_bpm)) {
+    throw OptionError("tempo_hint_bpm: must be 0 (none) or in [min_bpm, max_bpm] = [" +
+                      number(min_bpm) + ", " + number(max_bpm) + "] beat/min, got " +
+                      number(tempo_hint_bpm));
+  }
 }
 
 BeatResult track_onsets(std::vector<float> onset, double onset_rate_hz,
-                        const TrackOptions& options) {
+                        const TrackOptions& options, double onset_start_s) {
   const double duration_s =
       onset_rate_hz > 0.0 ? static_cast<double>(onset.size()) / onset_rate_hz : 0.0;
-  return track(std::move(onset), onset_rate_hz, duration_s, options);
+  return track(std::move(onset), onset_rate_hz, onset_start_s, duration_s, options);
 }
 
 BeatResult track_signal(std::span<const float> mono, double rate_hz, const TrackOptions& options) {
   options.validate();
   std::vector<float> onset = onset_function(mono, rate_hz, options.onset);
   const double duration_s = static_cast<double>(mono.size()) / rate_hz;
-  const double value_rate_hz =
-      options.onset.analysis_rate_hz / static_cast<double>(options.onset.hop_frames);
-  return track(std::move(onset), value_rate_hz, duration_s, options);
+  const double analysis_rate_hz = options.onset.rate_for(rate_hz);
+  return track(std::move(onset), options.onset.value_rate_hz(analysis_rate_hz),
+               options.onset.value_time_offset_s(analysis_rate_hz), duration_s, options);
 }
 
 BeatResult track_file(const std::string& path, const TrackOptions& options) {
   options.validate();
   audio::Decoder decoder(path, options.onset.analysis_rate_hz);
-  detail::OnsetStream stream(options.onset);
+  const double analysis_rate_hz = decoder.rate_hz();
+  detail::OnsetStream stream(options.onset, analysis_rate_hz);
   std::vector<float> block(kReadBlockFrames);
   for (;;) {
     const std::size_t got = decoder.read(block);
     if (got == 0) break;
     stream.write(std::span<const float>(block.data(), got));
   }
-  const double duration_s =
-      static_cast<double>(stream.samples_written()) / options.onset.analysis_rate_hz;
+  const double duration_s = static_cast<double>(stream.samples_written()) / analysis_rate_hz;
+  const double value_rate_hz = stream.value_rate_hz();
+  const double start_s = stream.time_offset_s();
   std::vector<float> onset = stream.finish();
-  const double value_rate_hz =
-      options.onset.analysis_rate_hz / static_cast<double>(options.onset.hop_frames);
-  return track(std::move(onset), value_rate_hz, duration_s, options);
+  return track(std::move(onset), value_rate_hz, start_s, duration_s, options);
 }
 
 }  // namespace keypose::beat

@@ -170,9 +170,12 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
         {"minimum_half_window_s", num(o.pause.minimum_half_window_s)},
         {"min_bpm", num(o.beat.min_bpm)},
         {"max_bpm", num(o.beat.max_bpm)},
-        {"analysis_rate_hz", num(o.beat.onset.analysis_rate_hz)},
-        {"window_frames", o.beat.onset.window_frames},
-        {"hop_frames", o.beat.onset.hop_frames},
+        {"analysis_rate_hz", num(o.beat.onset.analysis_rate_hz)},  // 0 = the file's rate
+        {"onset_window_s", num(o.beat.onset.window_s)},
+        {"onset_hop_s", num(o.beat.onset.hop_s)},
+        {"onset_spectrum", beat::to_string(o.beat.onset.spectrum)},
+        {"tempo_mode", beat::to_string(o.beat.mode)},
+        {"tempo_hint_bpm", num(o.beat.tempo_hint_bpm)},
         {"window_s", num(o.keypose.window_s)},
         {"pose", reduce::to_string(o.reduce.space)},
         {"dim", o.reduce.dim},
@@ -233,6 +236,10 @@ std::string beats_txt(const std::vector<double>& beats_s) {
   std::string out;
   for (double b : beats_s) out += number(b) + '\n';
   return out;
+}
+
+void write_file(const std::string& path, std::string_view content) {
+  detail::write_file_atomically(path, content);
 }
 
 std::vector<std::string> write_files(const std::string& out_dir_string,

@@ -23,7 +23,7 @@ std::size_t argmax(const std::vector<float>& d) {
 }
 
 std::vector<float> stream_onsets(const std::vector<float>& x, const OnsetOptions& options) {
-  GotoOnset onset(options);
+  GotoOnset onset(options, kRateHz);
   std::vector<float> values;
   std::vector<float> hop(onset.hop_frames(), 0.0f);
   for (std::size_t i = 0; i < x.size(); i += hop.size()) {
@@ -76,7 +76,8 @@ TEST(OnsetTest, SteadySineHasNoOnsetAfterItsStart) {
   const std::vector<float> x = test::sine(440.0, 3.0, kRateHz, 0.5, kStartS);
   const std::vector<float> d = onset_function(x, kRateHz);
   const std::size_t peak = argmax(d);
-  EXPECT_NEAR(static_cast<double>(peak) * kHopS, kStartS, kHopS);
+  const double offset_s = OnsetOptions{}.value_time_offset_s(kRateHz);  // value i at offset + i·hop
+  EXPECT_NEAR(offset_s + static_cast<double>(peak) * kHopS, kStartS, kHopS);
   // Once the window (46 ms) has passed the start, the spectrum does not grow any more: D is
   // float rounding only. Measured: below 1.3e-5 of the onset peak. (The abrupt end at 3 s is a
   // broadband transient of its own, hence the last 0.1 s are left out.)
@@ -100,42 +101,63 @@ TEST(OnsetTest, StreamingEqualsBatchExactly) {
   for (float& v : x) v += noise(rng);
   x.resize(x.size() - 77);  // not a whole number of hops
   OnsetOptions odd;         // a hop that does not divide the window, and hop = window
-  odd.window_frames = 512;
-  odd.hop_frames = 300;
+  odd.window_s = 512.0 / kRateHz;
+  odd.hop_s = 300.0 / kRateHz;
   OnsetOptions whole;
-  whole.window_frames = 256;
-  whole.hop_frames = 256;
-  for (const OnsetOptions& options : {OnsetOptions{}, odd, whole}) {
+  whole.window_s = 256.0 / kRateHz;
+  whole.hop_s = 256.0 / kRateHz;
+  OnsetOptions power;
+  power.spectrum = Spectrum::power;
+  for (const OnsetOptions& options : {OnsetOptions{}, odd, whole, power}) {
     const std::vector<float> batch = onset_function(x, kRateHz, options);
     const std::vector<float> streamed = stream_onsets(x, options);
     ASSERT_FALSE(batch.empty());
-    EXPECT_EQ(streamed, batch) << "window " << options.window_frames << " hop "
-                               << options.hop_frames;
+    EXPECT_EQ(streamed, batch) << "window " << options.window_frames(kRateHz) << " hop "
+                               << options.hop_frames(kRateHz) << " " << to_string(options.spectrum);
   }
 }
 
 TEST(OnsetTest, StreamingRatesAndSizes) {
   OnsetOptions options;
-  options.analysis_rate_hz = 16000.0;
-  options.hop_frames = 160;
-  GotoOnset onset(options);
+  options.hop_s = 0.01;
+  GotoOnset onset(options, 16000.0);
   EXPECT_EQ(onset.hop_frames(), 160u);
+  EXPECT_EQ(onset.window_frames(), 1024u);  // 46 ms at 16 kHz = 743 samples: 1024 is nearer in ratio than 512
   EXPECT_DOUBLE_EQ(onset.value_rate_hz(), 100.0);
   float value = 0.0f;
   EXPECT_FALSE(onset.flush(value));  // nothing pushed: no value
+  // The defaults at 22 050 Hz are the paper-era 1024 / 256; at 44 100 Hz the same durations.
+  const OnsetOptions defaults;
+  EXPECT_EQ(defaults.window_frames(22050.0), 1024u);
+  EXPECT_EQ(defaults.hop_frames(22050.0), 256u);
+  EXPECT_EQ(defaults.window_frames(44100.0), 2048u);
+  EXPECT_EQ(defaults.hop_frames(44100.0), 512u);
+  EXPECT_EQ(defaults.hop_frames(48000.0), 557u);
+  // Log bands: the lowest bands are single bins, 12 per octave above; up to 11 kHz.
+  const GotoOnset bands(defaults, 22050.0);
+  EXPECT_GT(bands.bands(), 60u);
+  EXPECT_LT(bands.bands(), 110u);
+  OnsetOptions power;
+  power.spectrum = Spectrum::power;
+  EXPECT_EQ(GotoOnset(power, 22050.0).bands(), 513u);
 }
 
-TEST(OnsetTest, OtherInputRatesAreResampled) {
-  // The same click at 44.1 kHz and at 22.05 kHz shows at the same hop.
+TEST(OnsetTest, OtherInputRatesAreAnalysedNativelyOrResampled) {
+  // The same click at 44.1 kHz (analysed at 44.1 kHz with a 2048 window and a 512 hop, or
+  // resampled to 22.05 kHz) and at 22.05 kHz shows at the same time.
   std::vector<float> a(static_cast<std::size_t>(2.0 * 44100), 0.0f);
   std::vector<float> b(static_cast<std::size_t>(2.0 * kRateHz), 0.0f);
   test::add_click(a, 1.2345, 44100);
   test::add_click(b, 1.2345, kRateHz);
-  const std::vector<float> da = onset_function(a, 44100);
+  OnsetOptions resample;
+  resample.analysis_rate_hz = kRateHz;
   const std::vector<float> db = onset_function(b, kRateHz);
-  EXPECT_NEAR(static_cast<double>(da.size()), static_cast<double>(db.size()), 1.0);
-  EXPECT_NEAR(static_cast<double>(argmax(da)) * kHopS, static_cast<double>(argmax(db)) * kHopS,
-              kHopS);
+  for (const OnsetOptions& options : {OnsetOptions{}, resample}) {
+    const std::vector<float> da = onset_function(a, 44100, options);
+    EXPECT_NEAR(static_cast<double>(da.size()), static_cast<double>(db.size()), 1.0);
+    EXPECT_NEAR(static_cast<double>(argmax(da)) * kHopS, static_cast<double>(argmax(db)) * kHopS,
+                kHopS);
+  }
 }
 
 TEST(OnsetTest, InvalidOptionsThrowOptionErrorNamingTheOption) {
@@ -146,31 +168,40 @@ TEST(OnsetTest, InvalidOptionsThrowOptionErrorNamingTheOption) {
     } catch (const OptionError& e) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
-    EXPECT_THROW(GotoOnset{o}, OptionError);
+    EXPECT_THROW((GotoOnset{o, kRateHz}), OptionError);
   };
   EXPECT_NO_THROW(OnsetOptions{}.validate());
   OnsetOptions o;
-  o.analysis_rate_hz = 3999.0;
-  expect_option_error(o, "analysis_rate_hz");
-  o.analysis_rate_hz = 96001.0;
-  expect_option_error(o, "analysis_rate_hz");
-  o.analysis_rate_hz = std::nan("");
-  expect_option_error(o, "analysis_rate_hz");
+  for (double bad : {3999.0, 192001.0, -1.0, std::nan("")}) {
+    o.analysis_rate_hz = bad;
+    expect_option_error(o, "analysis_rate_hz");
+  }
   o = {};
-  o.window_frames = 1000;  // not a power of two
-  expect_option_error(o, "window_frames");
-  o.window_frames = 32;
-  o.hop_frames = 16;
-  expect_option_error(o, "window_frames");
-  o.window_frames = 32768;
-  expect_option_error(o, "window_frames");
+  for (double bad : {0.004, 0.6, std::nan("")}) {
+    o.window_s = bad;
+    expect_option_error(o, "window_s");
+  }
   o = {};
-  o.hop_frames = 15;
-  expect_option_error(o, "hop_frames");
-  o.hop_frames = 1025;  // longer than the window
-  expect_option_error(o, "hop_frames");
-  o.hop_frames = 1024;
+  for (double bad : {0.0005, 0.05, std::nan("")}) {  // 0.05 s: longer than the 46 ms window
+    o.hop_s = bad;
+    expect_option_error(o, "hop_s");
+  }
+  o = {};
+  o.log_gain = 0.0;
+  expect_option_error(o, "log_gain");
+  o = {};
+  o.bands_per_octave = 0.5;
+  expect_option_error(o, "bands_per_octave");
+  o = {};
+  o.min_hz = 5.0;
+  expect_option_error(o, "min_hz");
+  o.min_hz = 12000.0;  // above max_hz
+  expect_option_error(o, "min_hz");
+  o = {};
+  o.hop_s = o.window_s;
   EXPECT_NO_THROW(o.validate());
+  // A rate GotoOnset cannot analyse directly.
+  EXPECT_THROW((GotoOnset{OnsetOptions{}, 1000.0}), OptionError);
 }
 
 TEST(OnsetTest, BadSampleRateIsAnInputError) {

@@ -155,14 +155,21 @@ TEST(TrackTest, NoiseHasLowConfidence) {
   std::normal_distribution<float> noise(0.0f, 0.1f);
   std::vector<float> x(static_cast<std::size_t>(20.0 * kRateHz));
   for (float& v : x) v = noise(rng);
-  const BeatResult r = track_signal(x, kRateHz);
-  EXPECT_GE(r.confidence, 0.0);
-  EXPECT_LT(r.confidence, 0.3);  // measured 0.08; a click track gives 0.95
+  for (const TempoMode mode : {TempoMode::dynamic, TempoMode::constant}) {
+    TrackOptions o;
+    o.mode = mode;
+    const BeatResult r = track_signal(x, kRateHz, o);
+    EXPECT_GE(r.confidence, 0.0) << to_string(mode);
+    // Measured 0.03 (dynamic) and 0.08 (constant); a click track gives 0.95 and more.
+    EXPECT_LT(r.confidence, 0.3) << to_string(mode);
+  }
 }
 
-TEST(TrackTest, ResultIsConsistent) {
+TEST(TrackTest, ConstantModeResultIsConsistent) {
   const std::vector<float> x = test::click_track(100.0, 0.4, 20.0, kRateHz);
-  const BeatResult r = track_signal(x, kRateHz);
+  TrackOptions o;
+  o.mode = TempoMode::constant;
+  const BeatResult r = track_signal(x, kRateHz, o);
   EXPECT_DOUBLE_EQ(r.onset_rate_hz, kRateHz / 256.0);
   EXPECT_NEAR(r.duration_s, 20.0, 1e-9);
   EXPECT_NEAR(static_cast<double>(r.onset.size()) / r.onset_rate_hz, r.duration_s, 3 * kHopS);
@@ -177,8 +184,79 @@ TEST(TrackTest, ResultIsConsistent) {
   for (std::size_t i = 1; i < r.beats_s.size(); ++i) {
     EXPECT_NEAR(r.beats_s[i] - r.beats_s[i - 1], r.period_s, 1e-9);
   }
+  ASSERT_EQ(r.tempo_curve.size(), r.beats_s.size());
+  for (const auto& p : r.tempo_curve) EXPECT_DOUBLE_EQ(p.bpm, r.tempo_bpm);
   EXPECT_GE(r.confidence, 0.0);
   EXPECT_LE(r.confidence, 1.0);
+}
+
+TEST(TrackTest, DynamicModeResultIsConsistent) {
+  const std::vector<float> x = test::click_track(100.0, 0.4, 20.0, kRateHz);
+  const BeatResult r = track_signal(x, kRateHz);
+  ASSERT_GT(r.beats_s.size(), 10u);
+  EXPECT_DOUBLE_EQ(r.beats_s.front(), r.phase_s);
+  EXPECT_TRUE(std::is_sorted(r.beats_s.begin(), r.beats_s.end()));
+  EXPECT_GE(r.beats_s.front(), 0.0);
+  EXPECT_LE(r.beats_s.back(), r.duration_s);
+  EXPECT_NEAR(r.tempo_bpm, 60.0 / r.period_s, 1e-9);
+  ASSERT_EQ(r.tempo_curve.size(), r.beats_s.size());
+  for (std::size_t i = 0; i < r.beats_s.size(); ++i) {
+    EXPECT_DOUBLE_EQ(r.tempo_curve[i].time_s, r.beats_s[i]);
+    EXPECT_NEAR(r.tempo_curve[i].bpm, 100.0, 100.0 * 0.03);  // whole-hop periods: ±3 %
+  }
+  EXPECT_NEAR(r.onset_start_s, 0.5 * kHopS, 1e-12);  // log bands: half a hop (docs/beat.md)
+  EXPECT_GT(r.confidence, 0.8);  // measured 0.88 (contrast × periodicity); noise gives < 0.1
+  EXPECT_LE(r.confidence, 1.0);
+}
+
+// The tempo changes from 100 to 130 BPM half-way: dynamic mode follows; every click keeps a beat.
+TEST(TrackTest, DynamicModeFollowsATempoChange) {
+  std::vector<float> x(static_cast<std::size_t>(40.0 * kRateHz), 0.0f);
+  std::vector<double> clicks;
+  double t = 0.3;
+  for (; t < 20.0; t += 0.6) clicks.push_back(t);
+  for (; t < 39.5; t += 60.0 / 130.0) clicks.push_back(t);
+  for (double c : clicks) test::add_click(x, c, kRateHz);
+  const BeatResult r = track_signal(x, kRateHz);
+  expect_beats_on_clicks(r, clicks, kHopS);
+  ASSERT_FALSE(r.tempo_curve.empty());
+  EXPECT_NEAR(r.tempo_curve.front().bpm, 100.0, 3.0);
+  EXPECT_NEAR(r.tempo_curve.back().bpm, 130.0, 4.0);
+  // The paper's constant tempo cannot: at most half the clicks are hit.
+  TrackOptions o;
+  o.mode = TempoMode::constant;
+  const BeatResult c = track_signal(x, kRateHz, o);
+  std::size_t hit = 0;
+  for (double click : clicks) {
+    for (double b : c.beats_s) hit += std::abs(b - click) <= kHopS ? 1 : 0;
+  }
+  EXPECT_LT(hit, clicks.size() * 3 / 4);
+}
+
+// Eight seconds of silence before the music: no beats in the silence, all clicks found after.
+TEST(TrackTest, SilenceAtTheStartHasNoBeats) {
+  std::vector<double> clicks;
+  std::vector<float> x = test::click_track(118.0, 8.0, 30.0, kRateHz, &clicks);
+  const BeatResult r = track_signal(x, kRateHz);
+  expect_beats_on_clicks(r, clicks, kHopS);
+  ASSERT_FALSE(r.beats_s.empty());
+  EXPECT_GT(r.beats_s.front(), 8.0 - kHopS);
+}
+
+// A loud off-beat accent (a noise burst on the "and" of every fourth beat, louder than the
+// beat's click — syncopation): the beats stay on the pulse, and the tempo is not doubled.
+TEST(TrackTest, OffBeatAccentDoesNotMoveTheBeat) {
+  std::vector<float> x(static_cast<std::size_t>(30.0 * kRateHz), 0.0f);
+  std::vector<double> clicks;
+  const double period = 60.0 / 110.0;
+  for (double t = 0.2; t < 29.5; t += period) {
+    clicks.push_back(t);
+    test::add_click(x, t, kRateHz, 0.5);
+    if (clicks.size() % 4 == 0) test::add_noise_burst(x, t + 0.5 * period, kRateHz, 0.9);
+  }
+  const BeatResult r = track_signal(x, kRateHz);
+  EXPECT_NEAR(r.tempo_bpm, 110.0, kTempoToleranceBpm);
+  expect_beats_on_clicks(r, clicks, kHopS);
 }
 
 TEST(TrackTest, TrackFileStreamsToTheSameResultAsTrackSignal) {
@@ -239,8 +317,8 @@ TEST(TrackTest, InvalidOptionsThrowOptionError) {
   o.max_bpm = std::nan("");
   expect_option_error(o, "min_bpm");  // min_bpm < NaN is false: reported first
   o = {};
-  o.onset.hop_frames = 2;
-  expect_option_error(o, "hop_frames");
+  o.onset.hop_s = 0.0001;
+  expect_option_error(o, "hop_s");
 
   const std::vector<float> x = test::click_track(120.0, 0.25, 5.0, kRateHz);
   TrackOptions equal;

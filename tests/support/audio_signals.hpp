@@ -79,6 +79,20 @@ inline void add_click(std::vector<float>& x, double time_s, double rate_hz,
   }
 }
 
+/// Adds a 40 ms burst of white noise (seeded, decaying with a 10 ms time constant) at `time_s`.
+inline void add_noise_burst(std::vector<float>& x, double time_s, double rate_hz, double amplitude,
+                            unsigned seed = 7) {
+  unsigned state = seed * 2654435761u + static_cast<unsigned>(time_s * 1000.0);
+  const auto first = static_cast<std::size_t>(std::lround(time_s * rate_hz));
+  const auto length = static_cast<std::size_t>(0.040 * rate_hz);
+  for (std::size_t i = first; i < x.size() && i < first + length; ++i) {
+    state = state * 1664525u + 1013904223u;  // LCG: deterministic and header-only
+    const double u = static_cast<double>(state >> 8) / static_cast<double>(1u << 24) * 2.0 - 1.0;
+    const double t = static_cast<double>(i - first) / rate_hz;
+    x[i] += static_cast<float>(amplitude * u * std::exp(-t / 0.010));
+  }
+}
+
 /// Clicks at first_s + k · 60 / bpm over `duration_s`; their times are returned in `times_s`.
 inline std::vector<float> click_track(double bpm, double first_s, double duration_s, double rate_hz,
                                       std::vector<double>* times_s = nullptr) {

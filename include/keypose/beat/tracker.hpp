@@ -17,20 +17,57 @@
 
 namespace keypose::beat {
 
+/// What p(t,f) of eq. 4 is computed from.
+enum class Spectrum {
+  /// Log-compressed magnitudes in log-spaced bands: p(t,b) = log(1 + log_gain · Σ_k w_bk |X_k|)
+  /// with triangular bands of 1/bands_per_octave octave (default; docs/beat.md, "Onset").
+  log_bands,
+  /// Power of every FFT bin, p(t,f) = |X_f|²: the paper's literal "spectral power".
+  power,
+};
+const char* to_string(Spectrum spectrum) noexcept;
+
 /// Options of the onset function.
 struct OnsetOptions {
-  double analysis_rate_hz = 22050.0;  ///< audio is resampled to this rate; range [4000, 96000]
-  std::size_t window_frames = 1024;   ///< FFT length (Hann window); power of two, [64, 16384]
-  std::size_t hop_frames = 256;       ///< hop between spectra; [16, window_frames]
+  /// Rate the audio is analysed at. 0 (default) = the file's own rate, with window and hop
+  /// scaled to keep their durations (no resampling); otherwise 4000–192000 Hz, resampled first.
+  double analysis_rate_hz = 0.0;
+  /// Window length; the FFT length is the power of two nearest window_s · rate (at least 64).
+  /// Default 1024 samples at 22 050 Hz (46 ms). Range [0.005, 0.5] s.
+  double window_s = 1024.0 / 22050.0;
+  /// Hop between spectra: round(hop_s · rate) samples. Default 256 samples at 22 050 Hz
+  /// (11.6 ms). Range [0.001, window_s].
+  double hop_s = 256.0 / 22050.0;
+  Spectrum spectrum = Spectrum::log_bands;
+  double log_gain = 100.0;         ///< log_bands: compression gain; (0, 1e9]
+  double bands_per_octave = 12.0;  ///< log_bands: band resolution; [1, 48]
+  double min_hz = 30.0;            ///< log_bands: lowest band centre; [10, max_hz)
+  double max_hz = 11000.0;         ///< log_bands: highest band edge (capped at Nyquist)
   void validate() const;
-  double hop_s() const noexcept { return static_cast<double>(hop_frames) / analysis_rate_hz; }
+  /// The analysis rate for a signal at `signal_rate_hz`.
+  double rate_for(double signal_rate_hz) const noexcept {
+    return analysis_rate_hz > 0.0 ? analysis_rate_hz : signal_rate_hz;
+  }
+  std::size_t window_frames(double rate_hz) const noexcept;
+  std::size_t hop_frames(double rate_hz) const noexcept;
+  /// Onset values per second at `rate_hz`.
+  double value_rate_hz(double rate_hz) const noexcept {
+    return rate_hz / static_cast<double>(hop_frames(rate_hz));
+  }
+  /// Onset value i stands for time value_time_offset_s + i / value_rate_hz: 0 for the power
+  /// spectrum, half a hop for log bands, whose compression lifts the first, faint edge of an
+  /// onset (docs/beat.md, "Time stamps").
+  double value_time_offset_s(double rate_hz) const noexcept {
+    return spectrum == Spectrum::log_bands ? 0.5 / value_rate_hz(rate_hz) : 0.0;
+  }
 };
 
 /// Streaming Goto onset function: allocates in its constructor, then turns each hop of samples
 /// into onset values without allocating. D(t) needs p(t+1), so each value comes one hop late.
 class GotoOnset {
  public:
-  explicit GotoOnset(const OnsetOptions& options);
+  /// `rate_hz`: the rate of the samples that will be pushed (the analysis rate).
+  GotoOnset(const OnsetOptions& options, double rate_hz);
   ~GotoOnset();
   GotoOnset(const GotoOnset&) = delete;
   GotoOnset& operator=(const GotoOnset&) = delete;
@@ -42,19 +79,43 @@ class GotoOnset {
   bool flush(float& value);
 
   std::size_t hop_frames() const noexcept;
+  std::size_t window_frames() const noexcept;
+  std::size_t bands() const noexcept;     ///< number of f (bins or bands) D sums over
   double value_rate_hz() const noexcept;  ///< onset values per second
+  /// Value i stands for time time_offset_s() + i / value_rate_hz() of the pushed signal
+  /// (OnsetOptions::value_time_offset_s).
+  double time_offset_s() const noexcept;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
+/// How the tempo is modelled.
+enum class TempoMode {
+  dynamic,   ///< the tempo may drift along the song (default)
+  constant,  ///< one tempo and one phase for the whole song: the paper's literal method
+};
+const char* to_string(TempoMode mode) noexcept;
+
 /// Options of the beat tracker.
 struct TrackOptions {
   OnsetOptions onset;
-  double min_bpm = 60.0;   ///< tempo range searched; (0, max_bpm)
-  double max_bpm = 180.0;  ///< (min_bpm, 400]
+  /// Tempo range searched, beats per minute: (0, max_bpm). The default range is wide (40–250):
+  /// in dynamic mode the tempo prior chooses the metrical level, not the range.
+  double min_bpm = 40.0;
+  double max_bpm = 250.0;  ///< (min_bpm, 400]
+  /// Expected tempo; 0 = none. When set, tempi near it are preferred (a prior, not a constraint);
+  /// must lie inside [min_bpm, max_bpm].
+  double tempo_hint_bpm = 0.0;
+  TempoMode mode = TempoMode::dynamic;
   void validate() const;
+};
+
+/// The local tempo at a time.
+struct TempoPoint {
+  double time_s = 0.0;
+  double bpm = 0.0;
 };
 
 /// Beats of a song.
@@ -63,10 +124,14 @@ struct BeatResult {
   double period_s = 0.0;
   double phase_s = 0.0;          ///< time of the first beat
   std::vector<double> beats_s;   ///< audio time, seconds, ascending, within the signal
+  std::vector<TempoPoint> tempo_curve;  ///< local tempo along the song (one point per beat)
+  std::vector<double> downbeats_s;      ///< first beats of bars, when found (may be empty)
+  int beats_per_bar = 0;                ///< with downbeats: the metre found (0 = unknown)
   /// Confidence in [0, 1]: how much the pulse train stands out of the onset function.
   double confidence = 0.0;
   std::vector<float> onset;      ///< D(t), one value per hop
-  double onset_rate_hz = 0.0;    ///< values of `onset` per second; onset[i] is at i / rate
+  double onset_rate_hz = 0.0;    ///< values of `onset` per second
+  double onset_start_s = 0.0;    ///< onset[i] is at onset_start_s + i / onset_rate_hz
   double duration_s = 0.0;       ///< length of the analysed signal
   std::vector<std::string> warnings;
 };
@@ -75,9 +140,9 @@ struct BeatResult {
 std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
                                   const OnsetOptions& options = {});
 
-/// Tempo and beats from an onset function (period by autocorrelation, phase by pulse train).
+/// Tempo and beats from an onset function whose value i stands for time onset_start_s + i / rate.
 BeatResult track_onsets(std::vector<float> onset, double onset_rate_hz,
-                        const TrackOptions& options = {});
+                        const TrackOptions& options = {}, double onset_start_s = 0.0);
 
 /// Beat tracking of a mono signal.
 BeatResult track_signal(std::span<const float> mono, double rate_hz,
