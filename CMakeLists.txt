@@ -42,7 +42,7 @@ target_include_directories(keypose
 target_link_libraries(keypose
   PRIVATE $<BUILD_INTERFACE:keypose_warnings>
           Eigen3::Eigen nlohmann_json::nlohmann_json
-          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F)
+          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F Threads::Threads)
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 set_target_properties(keypose PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -45,44 +45,60 @@ HmmBeats decode_beats(std::span<const float> activation, const HmmOptions& o) {
   // per frame, not log(0). (A sharp onset fills one frame of a beat region several frames
   // long; with 1e-6 the path would rather skip the first click of a metronome.)
   constexpr double kFloor = 1e-3;
+  // Every renormalisation interval, the scores are shifted so that the best is 0 (only
+  // differences matter; without it they drift down without bound on long songs).
+  constexpr std::size_t kRenormaliseFrames = 512;
   const double other_share = 1.0 / (o.observation_lambda - 1.0);
-  std::vector<double> delta(states, -std::log(static_cast<double>(states)));
-  std::vector<double> next(states);
-  std::vector<std::uint16_t> back(frames * periods);  // at the first position: the previous period
+
+  // The scores of period j live in a ring of τ_j slots: at frame t, position φ sits in slot
+  // (t − φ) mod τ_j, so advancing every position by one frame costs nothing; only the slot of
+  // the new position 0 (which held the last position, τ_j − 1) is rewritten. Every state gets
+  // the non-beat observation log((1 − a)/(λ − 1)) at every frame: a constant common to all
+  // states, left out; beat states get the difference to the beat observation.
+  std::vector<double> ring(states, -std::log(static_cast<double>(states)));
+  std::vector<double> last(periods);
+  std::vector<std::uint16_t> back(frames * periods);  // at position 0: the previous period
   for (std::size_t t = 0; t < frames; ++t) {
     const double a = std::clamp(static_cast<double>(activation[t]), 0.0, 1.0);
-    const double log_beat = std::log(a + kFloor);
-    const double log_other = std::log((1.0 - a) * other_share + kFloor);
-    // Position φ > 0 comes from φ − 1 of the same period; φ = 0 from the last position of any.
+    const double beat_gain = std::log(a + kFloor) - std::log((1.0 - a) * other_share + kFloor);
     for (std::size_t j = 0; j < periods; ++j) {
-      const std::size_t first = offset[j];
-      std::copy(delta.begin() + static_cast<std::ptrdiff_t>(first),
-                delta.begin() + static_cast<std::ptrdiff_t>(offset[j + 1] - 1),
-                next.begin() + static_cast<std::ptrdiff_t>(first + 1));
+      const std::size_t tau = o.min_period + j;
+      last[j] = ring[offset[j] + t % tau];
+    }
+    for (std::size_t j = 0; j < periods; ++j) {
       double best = -std::numeric_limits<double>::infinity();
       std::size_t from = 0;
+      const double* column = log_transition.data() + j;
       for (std::size_t i = 0; i < periods; ++i) {
-        const double v = delta[offset[i + 1] - 1] + log_transition[i * periods + j];
+        const double v = last[i] + column[i * periods];
         if (v > best) {
           best = v;
           from = i;
         }
       }
-      next[first] = best;
+      const std::size_t tau = o.min_period + j;
+      const std::size_t pos = t % tau;
+      double* r = ring.data() + offset[j];
+      r[pos] = best;
       back[t * periods + j] = static_cast<std::uint16_t>(from);
-      for (std::size_t k = 0; k < beat_positions[j]; ++k) next[first + k] += log_beat;
-      for (std::size_t k = beat_positions[j]; k < offset[j + 1] - first; ++k) next[first + k] += log_other;
+      for (std::size_t k = 0; k < beat_positions[j]; ++k) r[(pos + tau - k) % tau] += beat_gain;
     }
-    const double top = *std::max_element(next.begin(), next.end());
-    for (double& v : next) v -= top;  // normalise: only differences matter
-    out.log_likelihood += top;
-    delta.swap(next);
+    if (t % kRenormaliseFrames == kRenormaliseFrames - 1 || t + 1 == frames) {
+      const double top = *std::max_element(ring.begin(), ring.end());
+      for (double& v : ring) v -= top;
+      out.log_likelihood += top;
+    }
   }
 
+  // The final state: the best slot, and its position at the last frame.
+  const std::size_t best_slot =
+      static_cast<std::size_t>(std::max_element(ring.begin(), ring.end()) - ring.begin());
+  std::size_t j =
+      static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), best_slot) - offset.begin()) - 1;
+  const std::size_t tau_final = o.min_period + j;
+  const std::size_t slot = best_slot - offset[j];
+  std::size_t phi = ((frames - 1) % tau_final + tau_final - slot) % tau_final;
   // Back-track: within a period the position only decreases by one per frame.
-  std::size_t s = static_cast<std::size_t>(std::max_element(delta.begin(), delta.end()) - delta.begin());
-  std::size_t j = static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), s) - offset.begin()) - 1;
-  std::size_t phi = s - offset[j];
   std::vector<std::uint8_t> in_beat(frames, 0);
   std::vector<std::uint16_t> period_at(frames, 0);
   for (std::size_t t = frames; t-- > 0;) {

@@ -115,6 +115,16 @@ std::size_t OnsetOptions::window_frames(double rate_hz) const noexcept {
   return std::max(kMinWindowFrames, std::size_t{1} << std::clamp(e, 0, 30));
 }
 
+std::size_t OnsetOptions::halvings(double signal_rate_hz) const noexcept {
+  if (analysis_rate_hz > 0.0) return 0;
+  std::size_t n = 0;
+  while (signal_rate_hz / 2.0 >= 2.0 * max_hz && signal_rate_hz / 2.0 >= kMinAnalysisRateHz) {
+    signal_rate_hz /= 2.0;
+    ++n;
+  }
+  return n;
+}
+
 std::size_t OnsetOptions::hop_frames(double rate_hz) const noexcept {
   return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(hop_s * rate_hz)));
 }
@@ -326,11 +336,50 @@ double GotoOnset::time_offset_s() const noexcept { return impl_->time_offset_s; 
 
 namespace detail {
 
-OnsetStream::OnsetStream(const OnsetOptions& options, double rate_hz)
-    : onset_(options, rate_hz), hop_(onset_.hop_frames(), 0.0f) {}
+OnsetTiming onset_timing(const OnsetOptions& options, double input_rate_hz) {
+  OnsetTiming t;
+  t.halvings = options.halvings(input_rate_hz);
+  t.analysis_rate_hz = input_rate_hz / static_cast<double>(std::size_t{1} << t.halvings);
+  t.value_rate_hz = options.value_rate_hz(t.analysis_rate_hz);
+  // Each stage delays its output by the filter's half length, at its own input rate.
+  double delay_s = 0.0;
+  double rate = input_rate_hz;
+  for (std::size_t i = 0; i < t.halvings; ++i) {
+    delay_s += HalfBand::delay_input_samples() / rate;
+    rate /= 2.0;
+  }
+  t.start_s = options.value_time_offset_s(t.analysis_rate_hz) - delay_s;
+  return t;
+}
+
+OnsetStream::OnsetStream(const OnsetOptions& options, double input_rate_hz)
+    : timing_(onset_timing(options, input_rate_hz)),
+      onset_(options, timing_.analysis_rate_hz),
+      halvers_(timing_.halvings),
+      hop_(onset_.hop_frames(), 0.0f) {}
 
 void OnsetStream::write(std::span<const float> samples) {
   written_ += samples.size();
+  if (halvers_.empty()) {
+    write_analysis(samples);
+    return;
+  }
+  // In chunks, so that the stage buffers stay small whatever the caller hands over.
+  constexpr std::size_t kChunk = 8192;
+  while (!samples.empty()) {
+    std::span<const float> in = samples.first(std::min(kChunk, samples.size()));
+    samples = samples.subspan(in.size());
+    for (std::size_t i = 0; i < halvers_.size(); ++i) {
+      std::vector<float>& out = i % 2 == 0 ? stage_a_ : stage_b_;
+      out.clear();
+      halvers_[i].process(in, out);
+      in = out;
+    }
+    write_analysis(in);
+  }
+}
+
+void OnsetStream::write_analysis(std::span<const float> samples) {
   while (!samples.empty()) {
     const std::size_t take = std::min(samples.size(), hop_.size() - fill_);
     std::copy_n(samples.begin(), take, hop_.begin() + static_cast<std::ptrdiff_t>(fill_));
@@ -364,12 +413,13 @@ std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
     throw InputError("signal: sample rate must be a positive number, got " + number(rate_hz) +
                      " Hz");
   }
-  const double analysis_rate_hz = options.rate_for(rate_hz);
-  detail::OnsetStream stream(options, analysis_rate_hz);
-  if (rate_hz == analysis_rate_hz) {
+  if (options.analysis_rate_hz == 0.0 || options.analysis_rate_hz == rate_hz) {
+    detail::OnsetStream stream(options, rate_hz);
     stream.write(mono);
     return stream.finish();
   }
+  const double analysis_rate_hz = options.analysis_rate_hz;
+  detail::OnsetStream stream(options, analysis_rate_hz);
   if (!audio::detail::Resampler::supports(rate_hz, analysis_rate_hz)) {
     throw InputError("signal: cannot resample from " + number(rate_hz) + " Hz to " +
                      number(analysis_rate_hz) + " Hz");

@@ -14,6 +14,7 @@
 #include "keypose/beat/tracker.hpp"
 
 #include <algorithm>
+#include <thread>
 #include <limits>
 #include <cmath>
 #include <cstddef>
@@ -21,6 +22,8 @@
 #include <string>
 #include <utility>
 
+#include "beat/block_pipe_internal.hpp"
+#include "beat/fft_internal.hpp"
 #include "beat/hmm_internal.hpp"
 #include "beat/onset_internal.hpp"
 #include "keypose/audio/decode.hpp"
@@ -86,8 +89,9 @@ constexpr double kCoarseDriftHops = 1.0;
 constexpr std::size_t kMaxCoarsePeriods = 4001;
 /// The fine grid splits a coarse period step, and a hop of phase, into this many steps.
 constexpr int kFineSteps = 16;
-/// Block of samples read from the decoder by track_file.
-constexpr std::size_t kReadBlockFrames = 4096;
+/// Block of samples read from the decoder by track_file, and how many blocks may wait.
+constexpr std::size_t kReadBlockFrames = 16384;
+constexpr std::size_t kPipeBlocks = 8;
 
 std::string number(double v) {
   std::ostringstream ss;
@@ -162,6 +166,27 @@ std::vector<double> autocorrelation(std::span<const double> x, std::size_t first
                                     std::size_t last) {
   const std::size_t k = x.size();
   std::vector<double> a(last + 1, 0.0);
+  if (k == 0) return a;
+  // Through the FFT when that is cheaper than the direct sums (many lags of a long signal).
+  const std::size_t lags = last + 1 - std::min(first, last + 1);
+  if (static_cast<double>(lags) > 4.0 * std::log2(static_cast<double>(k + last) + 2.0)) {
+    // One transform per (length, lags): the local-tempo windows all share theirs.
+    thread_local std::vector<std::pair<std::pair<std::size_t, std::size_t>,
+                                       std::unique_ptr<detail::Autocorrelation>>> cache;
+    detail::Autocorrelation* fft = nullptr;
+    for (auto& [key, value] : cache) {
+      if (key == std::make_pair(k, last)) fft = value.get();
+    }
+    if (fft == nullptr) {
+      if (cache.size() >= 4) cache.erase(cache.begin());
+      cache.emplace_back(std::make_pair(k, last), detail::make_autocorrelation(k, last));
+      fft = cache.back().second.get();
+    }
+    fft->compute(x, last, a);
+    for (std::size_t lag = 0; lag < first && lag <= last; ++lag) a[lag] = 0.0;
+    for (double& v : a) v /= static_cast<double>(k);
+    return a;
+  }
   for (std::size_t lag = first; lag <= last && lag < k; ++lag) {
     double sum = 0.0;
     for (std::size_t t = 0; t + lag < k; ++t) sum += x[t] * x[t + lag];
@@ -309,6 +334,49 @@ PeriodPeak strongest_period(std::span<const float> d, double lag_min, double lag
   return peak;
 }
 
+// The model's phase at the first frame is free, so a path may start inside a beat period and
+// leave out a first onset (and likewise a last one): where a whole period before the first beat
+// (after the last) the activation peaks at least half as high as the median beat, that beat is
+// added, and so on outwards.
+void extend_to_the_edges(std::span<const float> activation, detail::HmmBeats& beats) {
+  if (beats.frames.size() < 2) return;
+  std::vector<float> at_beats;
+  for (std::size_t f : beats.frames) at_beats.push_back(activation[f]);
+  std::nth_element(at_beats.begin(), at_beats.begin() + static_cast<std::ptrdiff_t>(at_beats.size() / 2),
+                   at_beats.end());
+  const float needed = 0.5f * at_beats[at_beats.size() / 2];
+  if (!(needed > 0.0f)) return;
+  const auto peak_near = [&](double centre, std::size_t reach, std::size_t& where) {
+    if (centre < 0.0 || centre >= static_cast<double>(activation.size())) return false;
+    const auto c = static_cast<std::size_t>(std::lround(centre));
+    const std::size_t lo = c > reach ? c - reach : 0;
+    const std::size_t hi = std::min(activation.size() - 1, c + reach);
+    where = lo;
+    for (std::size_t f = lo; f <= hi; ++f) {
+      if (activation[f] > activation[where]) where = f;
+    }
+    return activation[where] >= needed;
+  };
+  for (;;) {
+    const std::size_t period = beats.periods.front();
+    const std::size_t reach = std::max<std::size_t>(1, period / 16);
+    std::size_t where = 0;
+    const double centre = static_cast<double>(beats.frames.front()) - static_cast<double>(period);
+    if (!peak_near(centre, reach, where) || where >= beats.frames.front()) break;
+    beats.frames.insert(beats.frames.begin(), where);
+    beats.periods.insert(beats.periods.begin(), period);
+  }
+  for (;;) {
+    const std::size_t period = beats.periods.back();
+    const std::size_t reach = std::max<std::size_t>(1, period / 16);
+    std::size_t where = 0;
+    const double centre = static_cast<double>(beats.frames.back() + period);
+    if (!peak_near(centre, reach, where) || where <= beats.frames.back()) break;
+    beats.frames.push_back(where);
+    beats.periods.push_back(period);
+  }
+}
+
 // Dynamic mode, after step 1: an HMM over beat period × position (hmm_internal.hpp), with
 // periods within ×/÷ kDriftFactor of step 1's period (the tempo may drift that far; metrical
 // level changes are left out, the prior has chosen the level). The activation is D scaled by
@@ -352,7 +420,8 @@ void track_dynamic(std::span<const float> d, double period, double lag_min, doub
       std::min(std::floor(lag_max), std::ceil(high * kDriftFactor)));
   hmm.min_period = std::max<std::size_t>(hmm.min_period, 2);
   hmm.max_period = std::max(hmm.max_period, hmm.min_period);
-  const detail::HmmBeats beats = detail::decode_beats(activation, hmm);
+  detail::HmmBeats beats = detail::decode_beats(activation, hmm);
+  extend_to_the_edges(activation, beats);
 
   const double rate = result.onset_rate_hz;
   // Beats before the first and after the last onset of substance (a silent intro or outro,
@@ -374,8 +443,16 @@ void track_dynamic(std::span<const float> d, double period, double lag_min, doub
     const double t = result.onset_start_s + (static_cast<double>(f) + shift) / rate;
     if (t < 0.0 || t > result.duration_s) continue;
     result.beats_s.push_back(t);
-    result.tempo_curve.push_back({t, 60.0 * rate / static_cast<double>(beats.periods[i])});
     kept.push_back(f);
+  }
+  // The local tempo at each beat, from the beat times (centred difference; one-sided at the
+  // ends): the model's period state may wander within the slack of the beat region.
+  const std::size_t n = result.beats_s.size();
+  for (std::size_t i = 0; i < n && n >= 2; ++i) {
+    const std::size_t a = i == 0 ? 0 : i - 1;
+    const std::size_t b = i + 1 == n ? n - 1 : i + 1;
+    const double span = (result.beats_s[b] - result.beats_s[a]) / static_cast<double>(b - a);
+    result.tempo_curve.push_back({result.beats_s[i], 60.0 / span});
   }
   // Confidence: how much stronger D is on the beats than half-way between them,
   // 1 − mean(off-beat) / mean(on-beat), each the largest D within a hop of the position.
@@ -501,22 +578,31 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
                               "] BPM; the strongest lag, at the edge of the range, was used");
   }
   if (options.mode == TempoMode::dynamic) {
-    // Octave check: the level among P/2, P, 2P whose pulse train, weighted by the prior,
-    // explains D best (see step 2 below for the pulse-train correlation).
-    double level = period;
-    double level_score = -1.0;
-    for (const double factor : {1.0, 0.5, 2.0}) {
+    // Octave check, only where the prior has not decided: when the comb score of half or twice
+    // the period comes within kTieRatio of the best, the level among the tied ones whose pulse
+    // train (step 2's correlation), weighted by the prior, explains D best.
+    std::vector<double> tied;
+    for (const double factor : {0.5, 2.0}) {
       const double p = period * factor;
-      if (p < lag_min || p > lag_max) continue;
-      if (factor != 1.0 && !(score_near(peak, p, kLevelTolerance) >= kTieRatio * peak_value)) continue;
-      const double lo = std::max(lag_min, p * (1.0 - kPeriodSearchFraction));
-      const double hi = std::min(lag_max, p * (1.0 + kPeriodSearchFraction));
-      const PulseTrain train = refine_period_phase(d, p, lo, hi);
-      const double octaves = std::log2(train.period / (onset_rate_hz * 60.0 / prior_centre_bpm)) / prior_octaves;
-      const double score = train.correlation * std::exp(-0.5 * octaves * octaves);
-      if (score > level_score) {
-        level_score = score;
-        level = train.period;
+      if (p >= lag_min && p <= lag_max && score_near(peak, p, kLevelTolerance) >= kTieRatio * peak_value) {
+        tied.push_back(p);
+      }
+    }
+    double level = period;
+    if (!tied.empty()) {
+      tied.push_back(period);
+      double level_score = -1.0;
+      for (const double p : tied) {
+        const double lo = std::max(lag_min, p * (1.0 - kPeriodSearchFraction));
+        const double hi = std::min(lag_max, p * (1.0 + kPeriodSearchFraction));
+        const PulseTrain train = refine_period_phase(d, p, lo, hi);
+        const double octaves =
+            std::log2(train.period / (onset_rate_hz * 60.0 / prior_centre_bpm)) / prior_octaves;
+        const double score = train.correlation * std::exp(-0.5 * octaves * octaves);
+        if (score > level_score) {
+          level_score = score;
+          level = train.period;
+        }
       }
     }
     track_dynamic(d, level, lag_min, lag_max, result);
@@ -588,9 +674,9 @@ BeatResult track_signal(std::span<const float> mono, double rate_hz, const Track
   options.validate();
   std::vector<float> onset = onset_function(mono, rate_hz, options.onset);
   const double duration_s = static_cast<double>(mono.size()) / rate_hz;
-  const double analysis_rate_hz = options.onset.rate_for(rate_hz);
-  return track(std::move(onset), options.onset.value_rate_hz(analysis_rate_hz),
-               options.onset.value_time_offset_s(analysis_rate_hz), duration_s, options);
+  const detail::OnsetTiming timing = detail::onset_timing(
+      options.onset, options.onset.analysis_rate_hz > 0.0 ? options.onset.analysis_rate_hz : rate_hz);
+  return track(std::move(onset), timing.value_rate_hz, timing.start_s, duration_s, options);
 }
 
 BeatResult track_file(const std::string& path, const TrackOptions& options) {
@@ -598,12 +684,36 @@ BeatResult track_file(const std::string& path, const TrackOptions& options) {
   audio::Decoder decoder(path, options.onset.analysis_rate_hz);
   const double analysis_rate_hz = decoder.rate_hz();
   detail::OnsetStream stream(options.onset, analysis_rate_hz);
-  std::vector<float> block(kReadBlockFrames);
-  for (;;) {
-    const std::size_t got = decoder.read(block);
-    if (got == 0) break;
-    stream.write(std::span<const float>(block.data(), got));
+  // Decoding (and resampling) runs on its own thread, the onset function on this one: the two
+  // costs overlap instead of adding up. A small ring of blocks bounds the memory.
+  detail::BlockPipe pipe(kPipeBlocks, kReadBlockFrames);
+  std::thread producer([&decoder, &pipe] {
+    try {
+      for (;;) {
+        std::span<float> block = pipe.begin_write();
+        if (block.empty()) return;  // the consumer stopped
+        const std::size_t got = decoder.read(block);
+        pipe.end_write(got);
+        if (got == 0) return;
+      }
+    } catch (...) {
+      pipe.fail(std::current_exception());
+    }
+  });
+  try {
+    for (;;) {
+      const std::span<const float> block = pipe.begin_read();
+      if (block.empty()) break;
+      stream.write(block);
+      pipe.end_read();
+    }
+  } catch (...) {
+    pipe.close();
+    producer.join();
+    throw;
   }
+  producer.join();
+  pipe.rethrow();
   const double duration_s = static_cast<double>(stream.samples_written()) / analysis_rate_hz;
   const double value_rate_hz = stream.value_rate_hz();
   const double start_s = stream.time_offset_s();

@@ -29,8 +29,10 @@ const char* to_string(Spectrum spectrum) noexcept;
 
 /// Options of the onset function.
 struct OnsetOptions {
-  /// Rate the audio is analysed at. 0 (default) = the file's own rate, with window and hop
-  /// scaled to keep their durations (no resampling); otherwise 4000–192000 Hz, resampled first.
+  /// Rate the audio is analysed at. 0 (default) = the file's own rate, halved by half-band
+  /// filters while half of it stays at least 2 · max_hz (44.1 kHz → 22.05 kHz, 96 kHz → 24 kHz),
+  /// with window and hop scaled to keep their durations; otherwise 4000–192000 Hz, reached by a
+  /// band-limited resampler first.
   double analysis_rate_hz = 0.0;
   /// Window length; the FFT length is the power of two nearest window_s · rate (at least 64).
   /// Default 1024 samples at 22 050 Hz (46 ms). Range [0.005, 0.5] s.
@@ -44,9 +46,13 @@ struct OnsetOptions {
   double min_hz = 30.0;            ///< log_bands: lowest band centre; [10, max_hz)
   double max_hz = 11000.0;         ///< log_bands: highest band edge (capped at Nyquist)
   void validate() const;
+  /// How many 2:1 half-band stages a signal at `signal_rate_hz` goes through (0 when
+  /// analysis_rate_hz is set).
+  std::size_t halvings(double signal_rate_hz) const noexcept;
   /// The analysis rate for a signal at `signal_rate_hz`.
   double rate_for(double signal_rate_hz) const noexcept {
-    return analysis_rate_hz > 0.0 ? analysis_rate_hz : signal_rate_hz;
+    return analysis_rate_hz > 0.0 ? analysis_rate_hz
+                                  : signal_rate_hz / static_cast<double>(std::size_t{1} << halvings(signal_rate_hz));
   }
   std::size_t window_frames(double rate_hz) const noexcept;
   std::size_t hop_frames(double rate_hz) const noexcept;
