@@ -21,3 +21,22 @@ if(Python3_Interpreter_FOUND)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(pca_crosscheck_numpy PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
+
+# Independent check of the beat-evaluation measures against mir_eval (Debian's python3-mir-eval,
+# installed for /usr/bin/python3), through the CLI's JSON output: seeded random perturbations of
+# generated annotations, and our tracker on the shared beat set (skipped visibly when absent).
+if(EXISTS /usr/bin/python3)
+  set(KEYPOSE_CHECK_PYTHON /usr/bin/python3)
+elseif(Python3_Interpreter_FOUND)
+  set(KEYPOSE_CHECK_PYTHON ${Python3_EXECUTABLE})
+endif()
+if(KEYPOSE_CHECK_PYTHON)
+  set(beat_eval_check ${CMAKE_CURRENT_SOURCE_DIR}/crosscheck/beat_eval_crosscheck.py)
+  add_test(NAME beat_eval_crosscheck_mir_eval_random
+           COMMAND ${KEYPOSE_CHECK_PYTHON} ${beat_eval_check} $<TARGET_FILE:keypose_cli> random)
+  add_test(NAME beat_eval_crosscheck_mir_eval_shared
+           COMMAND ${KEYPOSE_CHECK_PYTHON} ${beat_eval_check} $<TARGET_FILE:keypose_cli> shared
+                   ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(beat_eval_crosscheck_mir_eval_random beat_eval_crosscheck_mir_eval_shared
+                       PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()

@@ -78,6 +78,10 @@ constexpr double kActivationQuantile = 0.99;
 constexpr float kActivationCeiling = 0.7f;
 /// Dynamic mode: leading and trailing beats with an activation below this are dropped.
 constexpr float kMinEdgeActivation = 0.02f;
+/// Onset values at either end of the signal that are ignored when tracking (23 ms at 86 /s).
+constexpr std::size_t kEdgeValues = 2;
+/// Onset values below this fraction of the largest are treated as 0 when tracking.
+constexpr float kNegligibleOnset = 1e-4f;
 /// Step 1 evaluates the comb on a grid of lags this fine (onset values).
 constexpr double kLagGridStep = 0.25;
 /// Step 2 searches periods within this fraction of the autocorrelation's period.
@@ -543,7 +547,20 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
     result.onset = std::move(onset);
     return std::move(result);
   };
-  const std::span<const float> d = onset;
+  // Values below kNegligibleOnset of the largest are rounding noise (a DC offset or a steady
+  // tone leaves ~1e-6 after its start); tracking them would find beats in nothing. The raw D
+  // is still returned.
+  // The first and last kEdgeValues values see the file's edges: a song cut mid-music (or a DC
+  // offset) starts and stops with a broadband step that is no onset of the music.
+  std::vector<float> cleaned(onset);
+  const std::size_t edge = std::min(cleaned.size(), kEdgeValues);
+  std::fill(cleaned.begin(), cleaned.begin() + static_cast<std::ptrdiff_t>(edge), 0.0f);
+  std::fill(cleaned.end() - static_cast<std::ptrdiff_t>(edge), cleaned.end(), 0.0f);
+  const float largest = cleaned.empty() ? 0.0f : *std::max_element(cleaned.begin(), cleaned.end());
+  for (float& v : cleaned) {
+    if (v < kNegligibleOnset * largest) v = 0.0f;
+  }
+  const std::span<const float> d = cleaned;
   const double k = static_cast<double>(d.size());
   if (k < kMinPeriodsInSignal * lag_max) {
     return give_up("too short for beat tracking: " + number(k / onset_rate_hz) +
@@ -553,7 +570,7 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
                    " periods at min_bpm = " + number(options.min_bpm) + "); no beats");
   }
   if (std::all_of(d.begin(), d.end(), [](float v) { return v == 0.0f; })) {
-    return give_up("silent: the onset function is zero everywhere; no beats");
+    return give_up("silent (or a steady signal: DC, a held tone): the onset function is zero everywhere; no beats");
   }
 
   // Step 1: the period of the strongest metrical comb (with the tempo prior in dynamic mode).

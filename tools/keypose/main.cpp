@@ -1,13 +1,19 @@
 // keypose — the command-line tool. Parses arguments, calls the library, maps errors to exit
 // codes: 0 ok, 1 usage (bad arguments or options), 2 bad input, 3 internal error.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <system_error>
+#include <utility>
 #include <vector>
 
+#include "keypose/beat/eval_report.hpp"
+#include "keypose/beat/evaluate.hpp"
+#include "keypose/beat/output.hpp"
 #include "keypose/beat/tracker.hpp"
 #include "keypose/demo/score.hpp"
 #include "keypose/demo/synth.hpp"
@@ -158,14 +164,174 @@ int run_analyze(const std::string& motion_path, const std::string& out_dir, cons
   return kExitOk;
 }
 
-int run_beats(const std::string& audio, double min_bpm, double max_bpm) {
-  keypose::beat::TrackOptions o;
-  o.min_bpm = min_bpm;
-  o.max_bpm = max_bpm;
-  const auto r = keypose::beat::track_file(audio, o);
-  for (const auto& w : r.warnings) std::fprintf(stderr, "keypose beats: warning: %s\n", w.c_str());
-  std::string out = keypose::report::beats_txt(r.beats_s);
-  std::fwrite(out.data(), 1, out.size(), stdout);
+// Options of `beats`, bound to CLI11 flags.
+struct BeatsFlags {
+  std::vector<std::string> inputs;
+  double min_bpm = keypose::beat::TrackOptions{}.min_bpm;
+  double max_bpm = keypose::beat::TrackOptions{}.max_bpm;
+  double tempo_hint_bpm = 0.0;
+  bool constant_tempo = false;
+  std::string format;  // "" = lines (tracking) or table (--eval)
+  std::string out;
+  std::string eval;
+  bool from_beats = false;
+  bool group_by_prefix = false;
+  double eval_skip_s = keypose::beat::EvalOptions{}.skip_s;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("AUDIO", inputs, "Song file(s) (WAV, FLAC, OGG, MP3); several only with --eval")
+        ->required();
+    cmd.add_option("--min-bpm", min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
+    cmd.add_option("--max-bpm", max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
+    cmd.add_option("--tempo-hint-bpm", tempo_hint_bpm,
+                   "Expected tempo, preferred but not imposed (BPM; 0 = none)")
+        ->capture_default_str();
+    cmd.add_flag("--constant-tempo", constant_tempo,
+                 "One tempo and one phase for the whole song (default: the tempo may drift)");
+    cmd.add_option("--format", format,
+                   "Output: lines (one beat time per line, default) | tsv (Sonic Visualiser "
+                   "\"TIME<tab>LABEL\") | json; with --eval: table (default) | json")
+        ->check(CLI::IsMember({"lines", "tsv", "json", "table"}));
+    cmd.add_option("--out", out, "Write the output to this file (atomically) instead of stdout");
+    cmd.add_option("--eval", eval,
+                   "Score the beats against annotations: one annotation file (one AUDIO), or a "
+                   "folder holding NAME.beats or NAME.txt for each AUDIO named NAME.*");
+    cmd.add_flag("--from-beats", from_beats,
+                 "With --eval: the inputs are estimated-beat files (one time per line) to score, "
+                 "not audio to track");
+    cmd.add_flag("--group-by-prefix", group_by_prefix,
+                 "With --eval: also the mean of each group of files, group = the name up to its "
+                 "last '_' (gtzan_blues_00000 -> gtzan_blues)");
+    cmd.add_option("--eval-skip-s", eval_skip_s,
+                   "With --eval: beats before this time (s) are ignored in both lists")
+        ->capture_default_str();
+  }
+
+  keypose::beat::TrackOptions track_options() const {
+    keypose::beat::TrackOptions o;
+    o.min_bpm = min_bpm;
+    o.max_bpm = max_bpm;
+    o.tempo_hint_bpm = tempo_hint_bpm;
+    o.mode =
+        constant_tempo ? keypose::beat::TempoMode::constant : keypose::beat::TempoMode::dynamic;
+    return o;
+  }
+};
+
+void print_warnings(const keypose::beat::BeatResult& r, const std::string& prefix) {
+  for (const auto& w : r.warnings) {
+    std::fprintf(stderr, "keypose beats: warning: %s%s\n", prefix.c_str(), w.c_str());
+  }
+}
+
+// To --out (atomically) or to stdout.
+void emit(const std::string& text, const std::string& out) {
+  if (!out.empty()) {
+    keypose::report::write_file(out, text);
+    return;
+  }
+  std::fwrite(text.data(), 1, text.size(), stdout);
+}
+
+// The annotation file of each input: `eval` itself, or NAME.beats / NAME.txt in the folder
+// `eval` for an input NAME.*. All are looked up before any tracking starts.
+std::vector<std::string> annotation_files(const std::string& eval,
+                                          const std::vector<std::string>& inputs) {
+  std::error_code ec;
+  if (fs::is_directory(eval, ec)) {
+    std::vector<std::string> found;
+    for (const auto& input : inputs) {
+      const std::string stem = fs::path(input).stem().string();
+      std::string match;
+      for (const char* ext : {".beats", ".txt"}) {
+        const fs::path candidate = fs::path(eval) / (stem + ext);
+        if (fs::is_regular_file(candidate, ec)) {
+          match = candidate.string();
+          break;
+        }
+      }
+      if (match.empty()) {
+        throw keypose::InputError(input + ": no annotation in " + eval + " (looked for " + stem +
+                                  ".beats and " + stem + ".txt)");
+      }
+      found.push_back(match);
+    }
+    return found;
+  }
+  if (!fs::is_regular_file(eval, ec)) {
+    throw keypose::InputError(eval + ": no such annotation file or folder");
+  }
+  if (inputs.size() != 1) {
+    throw keypose::OptionError("--eval: an annotation file scores exactly one input, got " +
+                               std::to_string(inputs.size()) +
+                               "; give a folder of NAME.beats files to score several");
+  }
+  return {eval};
+}
+
+int run_eval(const BeatsFlags& f, const keypose::beat::TrackOptions& track) {
+  using keypose::beat::FileScore;
+  if (f.format == "lines" || f.format == "tsv") {
+    throw keypose::OptionError("--format: with --eval, must be table or json, got " + f.format);
+  }
+  keypose::beat::EvalOptions eval_options;
+  eval_options.skip_s = f.eval_skip_s;
+  eval_options.validate();
+  const std::vector<std::string> annotations = annotation_files(f.eval, f.inputs);
+  std::vector<FileScore> scores;
+  for (std::size_t i = 0; i < f.inputs.size(); ++i) {
+    FileScore s;
+    s.input = f.inputs[i];
+    s.name = fs::path(s.input).stem().string();
+    s.annotation = annotations[i];
+    const std::vector<double> reference = keypose::beat::read_beat_annotations(s.annotation);
+    std::vector<double> estimated;
+    if (f.from_beats) {
+      estimated = keypose::beat::read_beat_annotations(s.input);
+    } else {
+      const auto start = std::chrono::steady_clock::now();
+      keypose::beat::BeatResult r = keypose::beat::track_file(s.input, track);
+      s.tracking_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      print_warnings(r, s.name + ": ");
+      s.tempo_bpm = r.tempo_bpm;
+      s.audio_s = r.duration_s;
+      estimated = std::move(r.beats_s);
+    }
+    s.scores = keypose::beat::evaluate_beats(reference, estimated, eval_options);
+    scores.push_back(std::move(s));
+  }
+  const auto report = keypose::beat::summarize(std::move(scores), f.group_by_prefix);
+  emit(f.format == "json" ? keypose::beat::to_json(report) : keypose::beat::to_table(report),
+       f.out);
+  return kExitOk;
+}
+
+int run_beats(const BeatsFlags& f) {
+  const keypose::beat::TrackOptions track = f.track_options();
+  track.validate();
+  if (!f.eval.empty()) return run_eval(f, track);
+  if (f.from_beats) throw keypose::OptionError("--from-beats: only with --eval ANNOTATIONS");
+  if (f.group_by_prefix)
+    throw keypose::OptionError("--group-by-prefix: only with --eval ANNOTATIONS");
+  if (f.format == "table") {
+    throw keypose::OptionError("--format: table only with --eval; use lines, tsv or json");
+  }
+  if (f.inputs.size() != 1) {
+    throw keypose::OptionError("AUDIO: give one audio file (several only with --eval), got " +
+                               std::to_string(f.inputs.size()));
+  }
+  const auto r = keypose::beat::track_file(f.inputs.front(), track);
+  print_warnings(r, "");
+  std::string text;
+  if (f.format == "tsv") {
+    text = keypose::beat::to_sonic_visualiser_tsv(r);
+  } else if (f.format == "json") {
+    text = keypose::beat::to_json(r, track.mode);
+  } else {
+    text = keypose::beat::to_lines(r);
+  }
+  emit(text, f.out);
   return kExitOk;
 }
 
@@ -211,12 +377,19 @@ int main(int argc, char** argv) {
   analyze_flags.add_to(*analyze, true);
 
   // beats
-  auto* beats = app.add_subcommand("beats", "Print the beat times (s) of a song, one per line");
-  std::string beats_audio;
-  double beats_min_bpm = 60.0, beats_max_bpm = 180.0;
-  beats->add_option("AUDIO", beats_audio, "Song file (WAV, FLAC, OGG, MP3)")->required();
-  beats->add_option("--min-bpm", beats_min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
-  beats->add_option("--max-bpm", beats_max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
+  auto* beats = app.add_subcommand(
+      "beats",
+      "Track the beats of a song (one time per line, TSV or JSON), or score the tracker against "
+      "annotations (--eval)");
+  BeatsFlags beats_flags;
+  beats_flags.add_to(*beats);
+  beats->footer(
+      "Examples:\n"
+      "  keypose beats song.wav                       beat times (s), one per line\n"
+      "  keypose beats song.mp3 --format tsv --out song.beats.txt   Sonic Visualiser layer\n"
+      "  keypose beats --eval song.beats song.wav     score against one annotation file\n"
+      "  keypose beats --eval annotations/ data/*.wav --group-by-prefix --format json\n"
+      "  keypose beats --eval annotations/ --from-beats other_tracker/*.txt");
 
   // demo
   auto* demo = app.add_subcommand(
@@ -241,7 +414,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*analyze) return run_analyze(motion_path, out_dir, analyze_flags);
-    if (*beats) return run_beats(beats_audio, beats_min_bpm, beats_max_bpm);
+    if (*beats) return run_beats(beats_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
   } catch (const keypose::OptionError& e) {
     std::fprintf(stderr, "keypose: bad option: %s\n", e.what());

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -33,6 +34,10 @@ std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& result,
 
 /// Writes named files into `out_dir` all or nothing (the mechanism of write_analysis).
 std::vector<std::string> write_files(const std::string& out_dir, const std::vector<ExtraFile>& files);
+
+/// Writes one file atomically: to a temporary name beside `path`, then renamed, so a failed run
+/// leaves the old file or the new one, never half of one. Throws InputError naming the path.
+void write_file(const std::string& path, std::string_view content);
 
 /// Formats a number in the shortest form that reads back exactly; "" for NaN/∞ (CSV: missing).
 std::string number(double value);
