@@ -44,6 +44,14 @@ target_link_libraries(keypose
           Eigen3::Eigen nlohmann_json::nlohmann_json
           PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F Threads::Threads)
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
+# Nothing reads errno after a math call; without it sqrt and friends vectorise.
+target_compile_options(keypose PRIVATE -fno-math-errno)
+# The per-hop loops of the onset function, the decimator and the beat model: fully optimised in
+# every build type but Debug (docs/performance.md).
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set_source_files_properties(src/beat/onset.cpp src/beat/halfband.cpp src/beat/hmm.cpp
+                              PROPERTIES COMPILE_OPTIONS "-O3")
+endif()
 set_target_properties(keypose PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(keypose_cli tools/keypose/main.cpp)

@@ -36,6 +36,7 @@ constexpr double kMinWindowS = 0.005;
 constexpr double kMaxWindowS = 0.5;
 constexpr double kMinHopS = 0.001;
 constexpr std::size_t kMinWindowFrames = 64;
+constexpr std::size_t kSlackHops = 64;
 
 std::string number(double v) {
   std::ostringstream ss;
@@ -100,6 +101,23 @@ std::vector<Band> make_bands(std::size_t n, double rate_hz, double bpo, double m
     last_peak = peak;
   }
   return bands;
+}
+
+// log(1 + x) for x ≥ 0, to about 1e-7 relative, in a form the compiler vectorises (std::log1p
+// is a library call per value, and the log bands call it ~90 times per hop). 1 + x = m · 2^e
+// with m in [√½, √2); log m = 2 atanh(s), s = (m − 1) / (m + 1), |s| ≤ 0.172, by its series to
+// s⁹.
+inline float log1p_fast(float x) {
+  const float y = 1.0f + x;
+  std::uint32_t bits = std::bit_cast<std::uint32_t>(y);
+  // The exponent, with the split between mantissae at √½ rather than 1.
+  const auto e = static_cast<std::int32_t>((bits - 0x3f3504f3u) >> 23);  // y ≥ 1: e ≥ 0
+  bits -= static_cast<std::uint32_t>(e) << 23;
+  const float m = std::bit_cast<float>(bits);
+  const float s = (m - 1.0f) / (m + 1.0f);
+  const float s2 = s * s;
+  const float series = s * (2.0f + s2 * (2.0f / 3.0f + s2 * (2.0f / 5.0f + s2 * (2.0f / 7.0f + s2 * (2.0f / 9.0f)))));
+  return static_cast<float>(e) * 0.693147180559945f + series;
 }
 
 }  // namespace
@@ -174,7 +192,11 @@ struct GotoOnset::Impl {
   std::unique_ptr<detail::PowerSpectrum> fft;
   std::vector<float> window;                  // periodic Hann, peak 1 at n/2
   float power_scale;                          // 1 / (Σ hann)²: a full-scale sine peaks near 0.25
-  std::vector<float> buffer;                  // the last n + hop virtual samples, ending at `count`
+  // The last virtual samples, ending at `count`: buffer[0, used) with used ≥ n + hop once full.
+  // New hops are appended; only when the buffer is full are its last n + hop samples moved to
+  // the front (once every kSlackHops hops, instead of a shift per hop).
+  std::vector<float> buffer;
+  std::size_t used;
   std::vector<float> frame;                   // windowed frame handed to the FFT
   std::vector<float> power;                   // |X|² of the last frame (log_bands only)
   std::array<std::vector<float>, 3> spectra;  // p of virtual windows s−2, s−1, s (ring by s % 3)
@@ -193,7 +215,8 @@ struct GotoOnset::Impl {
         log_gain(static_cast<float>(options.log_gain)),
         fft(detail::make_power_spectrum(n)),
         window(n),
-        buffer(n + hop, 0.0f),
+        buffer(n + hop * (1 + kSlackHops), 0.0f),
+        used(n + hop),
         frame(n),
         count(lead_frames(n, hop) + hop),
         next_end(n) {
@@ -228,13 +251,18 @@ struct GotoOnset::Impl {
 
   // Appends hop samples (or zeros when `samples` is empty) to the virtual stream.
   void append(std::span<const float> samples) {
-    const std::size_t keep = buffer.size() - hop;
-    std::memmove(buffer.data(), buffer.data() + hop, keep * sizeof(float));
-    if (samples.empty()) {
-      std::fill(buffer.begin() + static_cast<std::ptrdiff_t>(keep), buffer.end(), 0.0f);
-    } else {
-      std::copy(samples.begin(), samples.end(), buffer.begin() + static_cast<std::ptrdiff_t>(keep));
+    if (used + hop > buffer.size()) {
+      const std::size_t keep = n + hop;
+      std::memmove(buffer.data(), buffer.data() + used - keep, keep * sizeof(float));
+      used = keep;
     }
+    float* end = buffer.data() + used;
+    if (samples.empty()) {
+      std::fill(end, end + hop, 0.0f);
+    } else {
+      std::copy(samples.begin(), samples.end(), end);
+    }
+    used += hop;
     count += hop;
   }
 
@@ -251,8 +279,9 @@ struct GotoOnset::Impl {
       const Band& band = bands[b];
       float m = 0.0f;
       for (std::size_t k = 0; k < band.weights.size(); ++k) m += band.weights[k] * power[band.first + k];
-      p[b] = std::log1p(log_gain * m);
+      p[b] = log_gain * m;
     }
+    for (float& v : p) v = log1p_fast(v);  // a separate loop: vectorised
   }
 
   // Analyses every window that the stream now holds; true when that completed a D value.
@@ -260,7 +289,7 @@ struct GotoOnset::Impl {
     bool produced = false;
     while (next_end <= count) {
       assert(count - next_end < hop || windows_done == 0);
-      const std::size_t start = buffer.size() - static_cast<std::size_t>(count - next_end) - n;
+      const std::size_t start = used - static_cast<std::size_t>(count - next_end) - n;
       for (std::size_t k = 0; k < n; ++k) frame[k] = buffer[start + k] * window[k];
       spectrum_of_frame(spectra[windows_done % 3]);
       ++windows_done;
