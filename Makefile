@@ -8,7 +8,7 @@ DEMO_OUT  ?= demo-out
 WERROR    ?= OFF
 CMAKE_ARGS ?=
 
-.PHONY: all deps configure build demo test sanitize clean
+.PHONY: all deps configure build demo test sanitize bench clean
 
 all: build
 
@@ -32,5 +32,11 @@ test: build
 sanitize:
 	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
 
+# Google Benchmark programs and the side-by-side scripts (they print their ratios).
+bench:
+	@$(MAKE) --no-print-directory build BUILD=build-bench TYPE=Release CMAKE_ARGS="-DKEYPOSE_BUILD_BENCH=ON -DKEYPOSE_BUILD_TESTS=OFF"
+	@build-bench/bench/beat_bench --benchmark_repetitions=3 --benchmark_report_aggregates_only
+	@bench/beats_vs_aubio --keypose build-bench/keypose
+
 clean:
-	rm -rf $(BUILD) build-sanitize
+	rm -rf $(BUILD) build-sanitize build-bench
