@@ -49,7 +49,7 @@ target_compile_options(keypose PRIVATE -fno-math-errno)
 # The per-hop loops of the onset function, the decimator and the beat model: fully optimised in
 # every build type but Debug (docs/performance.md).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
-  set_source_files_properties(src/beat/onset.cpp src/beat/halfband.cpp src/beat/hmm.cpp
+  set_source_files_properties(src/beat/onset.cpp src/beat/halfband.cpp src/beat/hmm.cpp src/beat/tracker.cpp
                               PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
 set_target_properties(keypose PROPERTIES POSITION_INDEPENDENT_CODE ON)

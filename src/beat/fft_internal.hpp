@@ -22,16 +22,6 @@ class PowerSpectrum {
 /// The backend chosen at build time, for frames of n samples (n ≥ 2, even).
 std::unique_ptr<PowerSpectrum> make_power_spectrum(std::size_t n);
 
-/// Linear autocorrelation r(L) = Σ_t x(t) x(t+L), L = 0 … max_lag, of signals of up to
-/// `max_length` samples, through one forward and one inverse FFT of a zero-padded length
-/// (O(n log n) instead of O(n · lags)). Single precision inside: relative error ~1e-6.
-class Autocorrelation {
- public:
-  virtual ~Autocorrelation() = default;
-  /// `out` receives max_lag + 1 values (0 beyond x.size() − 1).
-  virtual void compute(std::span<const double> x, std::size_t max_lag, std::span<double> out) = 0;
-};
 
-std::unique_ptr<Autocorrelation> make_autocorrelation(std::size_t max_length, std::size_t max_lag);
 
 }  // namespace keypose::beat::detail

@@ -23,7 +23,6 @@
 #include <utility>
 
 #include "beat/block_pipe_internal.hpp"
-#include "beat/fft_internal.hpp"
 #include "beat/hmm_internal.hpp"
 #include "beat/onset_internal.hpp"
 #include "keypose/audio/decode.hpp"
@@ -166,35 +165,31 @@ std::vector<double> centred_smoothed(std::span<const float> d, double sigma) {
 
 // Biased autocorrelation a(L) = Σ_t x(t) x(t + L) / K for lags first … last (a[L]; the others
 // are 0). The biased estimator gently prefers the shorter of two equally strong periods.
+// Σ_t a[t] b[t] in eight interleaved single-precision partial sums: a form the compiler
+// vectorises (the strict order of a plain double loop forbids it). Relative error ~1e-6.
+double dot(const float* a, const float* b, std::size_t n) {
+  float part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t t = 0;
+  for (; t + 8 <= n; t += 8) {
+    for (std::size_t k = 0; k < 8; ++k) part[k] += a[t + k] * b[t + k];
+  }
+  double sum = 0.0;
+  for (; t < n; ++t) sum += static_cast<double>(a[t]) * b[t];
+  for (float p : part) sum += static_cast<double>(p);
+  return sum;
+}
+
+// Biased autocorrelation a(L) = Σ_t x(t) x(t + L) / K for lags first … last (a[L]; the others
+// are 0). The biased estimator gently prefers the shorter of two equally strong periods.
+// Direct sums: for the lags a tempo needs (a few hundred) they cost less than an FFT's plan.
 std::vector<double> autocorrelation(std::span<const double> x, std::size_t first,
                                     std::size_t last) {
   const std::size_t k = x.size();
   std::vector<double> a(last + 1, 0.0);
   if (k == 0) return a;
-  // Through the FFT when that is cheaper than the direct sums (many lags of a long signal).
-  const std::size_t lags = last + 1 - std::min(first, last + 1);
-  if (static_cast<double>(lags) > 4.0 * std::log2(static_cast<double>(k + last) + 2.0)) {
-    // One transform per (length, lags): the local-tempo windows all share theirs.
-    thread_local std::vector<std::pair<std::pair<std::size_t, std::size_t>,
-                                       std::unique_ptr<detail::Autocorrelation>>> cache;
-    detail::Autocorrelation* fft = nullptr;
-    for (auto& [key, value] : cache) {
-      if (key == std::make_pair(k, last)) fft = value.get();
-    }
-    if (fft == nullptr) {
-      if (cache.size() >= 4) cache.erase(cache.begin());
-      cache.emplace_back(std::make_pair(k, last), detail::make_autocorrelation(k, last));
-      fft = cache.back().second.get();
-    }
-    fft->compute(x, last, a);
-    for (std::size_t lag = 0; lag < first && lag <= last; ++lag) a[lag] = 0.0;
-    for (double& v : a) v /= static_cast<double>(k);
-    return a;
-  }
+  const std::vector<float> xf(x.begin(), x.end());
   for (std::size_t lag = first; lag <= last && lag < k; ++lag) {
-    double sum = 0.0;
-    for (std::size_t t = 0; t + lag < k; ++t) sum += x[t] * x[t + lag];
-    a[lag] = sum / static_cast<double>(k);
+    a[lag] = dot(xf.data(), xf.data() + lag, k - lag) / static_cast<double>(k);
   }
   return a;
 }
