@@ -1,4 +1,5 @@
 #include "keypose/beat/tracker.hpp"
+#include "keypose/beat/evaluate.hpp"
 
 #include <gtest/gtest.h>
 #include <sndfile.h>
@@ -394,32 +395,67 @@ TEST(TrackTest, FMeasureHelperKnownAnswers) {
   EXPECT_DOUBLE_EQ(f_measure(ref, {1.0, 2.0}, kFMeasureWindowS, kFMeasureSkipS), 0.0);
 }
 
-TEST(BeatRealDataTest, SharedBeatSetMeanFMeasure) {
+// The bar on the shared annotated set: mean F ≥ 0.82 and mean AMLt ≥ 0.88 (first 5 s
+// ignored), scored by evaluate_beats (mir_eval's definitions, cross-checked by
+// tests/crosscheck/beat_eval_crosscheck.py). Measured 0.828 / 0.891 (docs/beat.md); the paper's
+// constant-tempo method (power spectrum) scores 0.74 in F on the same set.
+TEST(BeatRealDataTest, SharedBeatSetMeetsTheTargets) {
   KEYPOSE_REQUIRE_SHARED(dir, "beats");
+  constexpr double kTargetMeanF = 0.82;
+  constexpr double kTargetMeanAmlt = 0.88;
   std::vector<fs::path> songs;
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (entry.path().extension() == ".wav") songs.push_back(entry.path());
   }
   std::sort(songs.begin(), songs.end());
   ASSERT_FALSE(songs.empty());
-  double sum = 0.0;
+  double f_sum = 0.0, amlt_sum = 0.0;
   for (const fs::path& song : songs) {
     fs::path annotation = song;
     annotation.replace_extension(".beats");
     ASSERT_TRUE(fs::exists(annotation)) << annotation;
     const BeatResult r = track_file(song.string());
-    const double f = f_measure(read_beats(annotation), r.beats_s, kFMeasureWindowS, kFMeasureSkipS);
-    sum += f;
-    std::cout << "  " << song.filename().string() << ": F " << f << ", " << r.tempo_bpm
-              << " BPM, confidence " << r.confidence << "\n";
+    const Scores s = evaluate_beats(read_beat_annotations(annotation.string()), r.beats_s);
+    // Our own F-measure helper agrees with the library's (mir_eval's) definition.
+    EXPECT_NEAR(f_measure(read_beats(annotation), r.beats_s, kFMeasureWindowS, kFMeasureSkipS),
+                s.f_measure, 1e-12) << song;
+    f_sum += s.f_measure;
+    amlt_sum += s.amlt;
+    std::cout << "  " << song.filename().string() << ": F " << s.f_measure << ", AMLt " << s.amlt
+              << ", " << r.tempo_bpm << " BPM, confidence " << r.confidence << "\n";
   }
-  const double mean = sum / static_cast<double>(songs.size());
-  std::cout << "mean F over " << songs.size() << " songs: " << mean << "\n";
-  RecordProperty("mean_f_measure", std::to_string(mean));
-  // Measured 0.718 over the 51 songs (docs/beat.md). The floor sits a little below, so that a
-  // change that breaks the onset function, the tempo or the phase fails here.
-  constexpr double kMeanFFloor = 0.70;
-  EXPECT_GT(mean, kMeanFFloor);
+  const double mean_f = f_sum / static_cast<double>(songs.size());
+  const double mean_amlt = amlt_sum / static_cast<double>(songs.size());
+  std::cout << "mean F over " << songs.size() << " songs: " << mean_f << ", mean AMLt " << mean_amlt
+            << "\n";
+  RecordProperty("mean_f_measure", std::to_string(mean_f));
+  RecordProperty("mean_amlt", std::to_string(mean_amlt));
+  EXPECT_GE(mean_f, kTargetMeanF);
+  EXPECT_GE(mean_amlt, kTargetMeanAmlt);
+}
+
+// The paper's literal constant-tempo mode stays what it was (a regression floor, not a target):
+// measured 0.738 (mean F).
+TEST(BeatRealDataTest, ConstantTempoModeKeepsItsScore) {
+  KEYPOSE_REQUIRE_SHARED(dir, "beats");
+  TrackOptions o;
+  o.mode = TempoMode::constant;
+  o.onset.spectrum = Spectrum::power;
+  o.min_bpm = 60.0;
+  o.max_bpm = 180.0;
+  double f_sum = 0.0;
+  std::size_t n = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".wav") continue;
+    fs::path annotation = entry.path();
+    annotation.replace_extension(".beats");
+    f_sum += evaluate_beats(read_beat_annotations(annotation.string()), track_file(entry.path().string(), o).beats_s).f_measure;
+    ++n;
+  }
+  ASSERT_GT(n, 0u);
+  const double mean_f = f_sum / static_cast<double>(n);
+  std::cout << "constant tempo, power spectrum: mean F " << mean_f << "\n";
+  EXPECT_GT(mean_f, 0.72);
 }
 
 TEST(BeatRealDataTest, DanceSongsDecodeWholeAndGiveBeats) {
