@@ -2,3 +2,7 @@ find_package(benchmark REQUIRED)
 
 add_executable(beat_bench beat_bench.cpp)
 target_link_libraries(beat_bench PRIVATE keypose keypose_warnings benchmark::benchmark)
+
+add_executable(beat_ablation beat_ablation.cpp)
+target_link_libraries(beat_ablation PRIVATE keypose keypose_warnings)
+target_compile_definitions(beat_ablation PRIVATE KEYPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
