@@ -161,7 +161,7 @@ TEST(TrackTest, NoiseHasLowConfidence) {
     o.mode = mode;
     const BeatResult r = track_signal(x, kRateHz, o);
     EXPECT_GE(r.confidence, 0.0) << to_string(mode);
-    // Measured 0.03 (dynamic) and 0.08 (constant); a click track gives 0.95 and more.
+    // Measured 0.00 (dynamic) and 0.25 (constant); a click track gives 0.85 and more.
     EXPECT_LT(r.confidence, 0.3) << to_string(mode);
   }
 }

@@ -40,8 +40,10 @@ struct AnalyzeFlags {
   std::string pose = "heading";
   std::size_t dim = 3;
   double window_s = 0.1;
-  double min_bpm = 60.0;
-  double max_bpm = 180.0;
+  double min_bpm = keypose::beat::TrackOptions{}.min_bpm;
+  double max_bpm = keypose::beat::TrackOptions{}.max_bpm;
+  double tempo_hint_bpm = 0.0;
+  bool constant_tempo = false;
   std::string energy = "speed";
   double threshold_quantile = 0.5;
   double threshold_m_s = 0.0;
@@ -66,6 +68,9 @@ struct AnalyzeFlags {
         ->capture_default_str();
     cmd.add_option("--min-bpm", min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
     cmd.add_option("--max-bpm", max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
+    cmd.add_option("--tempo-hint-bpm", tempo_hint_bpm, "Expected tempo (BPM; 0 = none): a prior, not a constraint");
+    cmd.add_flag("--constant-tempo", constant_tempo,
+                 "One tempo and one phase for the whole song (the paper's literal beat model)");
     cmd.add_option("--energy", energy,
                    "Energy form: speed (Σ w|v|, default) | vector (|Σ w v|, the paper's formula read literally)")
         ->check(CLI::IsMember({"speed", "vector"}))
@@ -99,6 +104,8 @@ struct AnalyzeFlags {
     o.keypose.window_s = window_s;
     o.beat.min_bpm = min_bpm;
     o.beat.max_bpm = max_bpm;
+    o.beat.tempo_hint_bpm = tempo_hint_bpm;
+    if (constant_tempo) o.beat.mode = keypose::beat::TempoMode::constant;
     o.pause.form = energy == "vector" ? keypose::pause::EnergyForm::vector_sum
                                       : keypose::pause::EnergyForm::speed_sum;
     o.pause.threshold_quantile = threshold_quantile;
