@@ -8,7 +8,7 @@ DEMO_OUT  ?= demo-out
 WERROR    ?= OFF
 CMAKE_ARGS ?=
 
-.PHONY: all deps configure build demo test sanitize bench clean
+.PHONY: all deps configure build demo test sanitize lint bench clean
 
 all: build
 
@@ -31,6 +31,15 @@ test: build
 # The whole test suite under address + undefined-behaviour sanitizers.
 sanitize:
 	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
+
+# clang-tidy over the library and the tool; bugprone findings fail (STYLE.md). The other checks
+# of .clang-tidy (readability, modernize, performance) are for editors: `clang-tidy -p build FILE`.
+lint: configure
+	@run-clang-tidy -p $(BUILD) -j $(JOBS) -quiet \
+	  -checks='-*,bugprone-*,-bugprone-easily-swappable-parameters' \
+	  '$(CURDIR)/(src|tools)/' > $(BUILD)/clang-tidy.log 2>&1 \
+	  || { grep -E 'error:|warning:' $(BUILD)/clang-tidy.log; echo "lint: bugprone findings (full log: $(BUILD)/clang-tidy.log)"; exit 1; }
+	@echo "lint: no bugprone findings"
 
 # Google Benchmark programs and the side-by-side scripts (they print their ratios).
 bench:

@@ -115,8 +115,8 @@ std::vector<std::size_t> local_minima(const std::vector<double>& values, std::si
     for (std::size_t s = t - h; s <= t + h && is_min; ++s) {
       if (s == t) continue;
       const double y = values[s];
-      if (!std::isfinite(y)) is_min = false;
-      else if (s < t ? !(x < y) : !(x <= y)) is_min = false;
+      const bool below = s < t ? x < y : x <= y;  // strictly below the earlier side
+      is_min = std::isfinite(y) && below;
     }
     if (is_min) minima.push_back(t);
   }

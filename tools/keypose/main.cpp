@@ -368,7 +368,7 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run(int argc, char** argv) {
   CLI::App app{"keypose — keyposes of a dance and a low-dimensional representation built from them"};
   app.set_version_flag("--version", std::string("keypose ") + keypose::version());
   app.require_subcommand(1);
@@ -437,4 +437,16 @@ int main(int argc, char** argv) {
     return kExitInternal;
   }
   return kExitUsage;
+}
+
+int main(int argc, char** argv) {
+  // Nothing escapes: even building the parser can fail (out of memory).
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "keypose: internal error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "keypose: internal error\n");
+  }
+  return kExitInternal;
 }
