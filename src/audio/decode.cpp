@@ -1,5 +1,6 @@
 // Decoder: libsndfile reads blocks of interleaved frames, which are averaged to mono and, when the
 // target rate differs from the file's, converted by the streaming resampler.
+#include "core/text_internal.hpp"
 #include "keypose/audio/decode.hpp"
 
 #include <sndfile.h>
@@ -20,11 +21,6 @@ constexpr std::size_t kMaxBlockFrames = std::size_t{1} << 20;
 constexpr double kMinTargetRateHz = 1000.0;
 constexpr double kMaxTargetRateHz = 768000.0;
 
-std::string number(double v) {
-  std::ostringstream ss;
-  ss << v;
-  return ss.str();
-}
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw InputError(path + ": cannot decode audio: " + what);
@@ -120,8 +116,8 @@ struct Decoder::Impl {
     mono.resize(block_frames);
     if (out_rate_hz != info.rate_hz) {
       if (!detail::Resampler::supports(info.rate_hz, out_rate_hz)) {
-        fail(path, "cannot resample from " + number(info.rate_hz) + " Hz to " +
-                       number(out_rate_hz) + " Hz");
+        fail(path, "cannot resample from " + keypose::detail::to_text(info.rate_hz) + " Hz to " +
+                       keypose::detail::to_text(out_rate_hz) + " Hz");
       }
       resampler.emplace(info.rate_hz, out_rate_hz);
       // Room for one block of input converted at the ratio, plus the converter's margin.
@@ -203,8 +199,8 @@ Decoder::Decoder(const std::string& path, double target_rate_hz, std::size_t blo
   if (!(target_rate_hz == 0.0 ||
         (target_rate_hz >= kMinTargetRateHz && target_rate_hz <= kMaxTargetRateHz))) {
     throw OptionError("target_rate_hz: must be 0 (the file's rate) or in [" +
-                      number(kMinTargetRateHz) + ", " + number(kMaxTargetRateHz) + "] Hz, got " +
-                      number(target_rate_hz));
+                      keypose::detail::to_text(kMinTargetRateHz) + ", " + keypose::detail::to_text(kMaxTargetRateHz) + "] Hz, got " +
+                      keypose::detail::to_text(target_rate_hz));
   }
   if (block_frames < 1 || block_frames > kMaxBlockFrames) {
     throw OptionError("block_frames: must be in [1, " + std::to_string(kMaxBlockFrames) +

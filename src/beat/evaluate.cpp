@@ -6,6 +6,7 @@
 // Every floating-point expression is written in the order in which mir_eval (numpy) evaluates it
 // (e.g. a midpoint as (b − a) · 0.5 + a, as np.interp does, and a window test as
 // e − w ≤ r ≤ e + w, as its searchsorted does), so that agreement is exact rather than "close".
+#include "core/text_internal.hpp"
 #include "keypose/beat/evaluate.hpp"
 
 #include <algorithm>
@@ -25,11 +26,6 @@ namespace {
 constexpr double kPScoreBinsPerSecond = 100.0;
 
 /// The shortest text that reads back as `v`.
-std::string number(double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
 
 /// Throws InputError unless `beats` is finite and never decreases (equal times are allowed, as
 /// mir_eval allows them).
@@ -37,12 +33,12 @@ void check_beats(const std::vector<double>& beats, const char* which) {
   for (std::size_t i = 0; i < beats.size(); ++i) {
     if (!std::isfinite(beats[i])) {
       throw InputError(std::string(which) + " beats: beat " + std::to_string(i) +
-                       " is not a finite time: " + number(beats[i]));
+                       " is not a finite time: " + keypose::detail::to_text(beats[i]));
     }
     if (i > 0 && beats[i] < beats[i - 1]) {
       throw InputError(std::string(which) + " beats: times must not decrease, beat " +
-                       std::to_string(i) + " at " + number(beats[i]) + " s follows " +
-                       number(beats[i - 1]) + " s");
+                       std::to_string(i) + " at " + keypose::detail::to_text(beats[i]) + " s follows " +
+                       keypose::detail::to_text(beats[i - 1]) + " s");
     }
   }
 }
@@ -238,31 +234,31 @@ Continuity continuity_against(const std::vector<double>& ref, const std::vector<
 
 void EvalOptions::validate() const {
   if (!(skip_s >= 0.0 && std::isfinite(skip_s))) {
-    throw OptionError("skip_s: must be finite and ≥ 0 s, got " + number(skip_s));
+    throw OptionError("skip_s: must be finite and ≥ 0 s, got " + keypose::detail::to_text(skip_s));
   }
   if (!(f_measure_window_s > 0.0 && f_measure_window_s <= 1.0)) {
-    throw OptionError("f_measure_window_s: must be in (0, 1] s, got " + number(f_measure_window_s));
+    throw OptionError("f_measure_window_s: must be in (0, 1] s, got " + keypose::detail::to_text(f_measure_window_s));
   }
   if (!(cemgil_sigma_s > 0.0 && cemgil_sigma_s <= 1.0)) {
-    throw OptionError("cemgil_sigma_s: must be in (0, 1] s, got " + number(cemgil_sigma_s));
+    throw OptionError("cemgil_sigma_s: must be in (0, 1] s, got " + keypose::detail::to_text(cemgil_sigma_s));
   }
   if (!(continuity_phase_tolerance > 0.0 && continuity_phase_tolerance < 1.0)) {
     throw OptionError(
         "continuity_phase_tolerance: must be in (0, 1) (fraction of the beat "
         "interval), got " +
-        number(continuity_phase_tolerance));
+        keypose::detail::to_text(continuity_phase_tolerance));
   }
   if (!(continuity_period_tolerance > 0.0 && continuity_period_tolerance < 1.0)) {
     throw OptionError(
         "continuity_period_tolerance: must be in (0, 1) (fraction of the beat "
         "interval), got " +
-        number(continuity_period_tolerance));
+        keypose::detail::to_text(continuity_period_tolerance));
   }
   if (!(p_score_threshold > 0.0 && p_score_threshold < 1.0)) {
     throw OptionError(
         "p_score_threshold: must be in (0, 1) (fraction of the median annotated "
         "interval), got " +
-        number(p_score_threshold));
+        keypose::detail::to_text(p_score_threshold));
   }
 }
 
@@ -326,7 +322,7 @@ std::vector<double> read_beat_annotations(const std::string& path) {
       fail("expected a finite beat time in seconds, found \"" + std::string(field) + "\"");
     if (!beats.empty() && t < beats.back()) {
       fail("beat times must not decrease: " + std::string(field) + " s follows " +
-           number(beats.back()) + " s");
+           keypose::detail::to_text(beats.back()) + " s");
     }
     beats.push_back(t);
   }

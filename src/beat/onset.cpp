@@ -23,6 +23,7 @@
 #include "audio/resampler_internal.hpp"
 #include "beat/fft_internal.hpp"
 #include "beat/onset_internal.hpp"
+#include "core/text_internal.hpp"
 #include "keypose/beat/tracker.hpp"
 #include "keypose/error.hpp"
 
@@ -38,11 +39,6 @@ constexpr double kMinHopS = 0.001;
 constexpr std::size_t kMinWindowFrames = 64;
 constexpr std::size_t kSlackHops = 64;
 
-std::string number(double v) {
-  std::ostringstream ss;
-  ss << v;
-  return ss.str();
-}
 
 // Zeros placed before the first input sample so that window t starts at input sample
 // t · hop − lead. lead = n/2 + ⌊hop/2⌋ centres window t at t · hop − ⌊hop/2⌋.
@@ -151,27 +147,27 @@ void OnsetOptions::validate() const {
   if (!(analysis_rate_hz == 0.0 ||
         (analysis_rate_hz >= kMinAnalysisRateHz && analysis_rate_hz <= kMaxAnalysisRateHz))) {
     throw OptionError("analysis_rate_hz: must be 0 (the file's rate) or in [" +
-                      number(kMinAnalysisRateHz) + ", " + number(kMaxAnalysisRateHz) +
-                      "] Hz, got " + number(analysis_rate_hz));
+                      keypose::detail::to_text(kMinAnalysisRateHz) + ", " + keypose::detail::to_text(kMaxAnalysisRateHz) +
+                      "] Hz, got " + keypose::detail::to_text(analysis_rate_hz));
   }
   if (!(window_s >= kMinWindowS && window_s <= kMaxWindowS)) {
-    throw OptionError("window_s: must be in [" + number(kMinWindowS) + ", " + number(kMaxWindowS) +
-                      "] s, got " + number(window_s));
+    throw OptionError("window_s: must be in [" + keypose::detail::to_text(kMinWindowS) + ", " + keypose::detail::to_text(kMaxWindowS) +
+                      "] s, got " + keypose::detail::to_text(window_s));
   }
   if (!(hop_s >= kMinHopS && hop_s <= window_s)) {
-    throw OptionError("hop_s: must be in [" + number(kMinHopS) + " s, window_s = " +
-                      number(window_s) + " s], got " + number(hop_s));
+    throw OptionError("hop_s: must be in [" + keypose::detail::to_text(kMinHopS) + " s, window_s = " +
+                      keypose::detail::to_text(window_s) + " s], got " + keypose::detail::to_text(hop_s));
   }
   if (spectrum == Spectrum::log_bands) {
     if (!(log_gain > 0.0 && log_gain <= 1e9)) {
-      throw OptionError("log_gain: must be in (0, 1e9], got " + number(log_gain));
+      throw OptionError("log_gain: must be in (0, 1e9], got " + keypose::detail::to_text(log_gain));
     }
     if (!(bands_per_octave >= 1.0 && bands_per_octave <= 48.0)) {
-      throw OptionError("bands_per_octave: must be in [1, 48], got " + number(bands_per_octave));
+      throw OptionError("bands_per_octave: must be in [1, 48], got " + keypose::detail::to_text(bands_per_octave));
     }
     if (!(min_hz >= 10.0 && min_hz < max_hz)) {
-      throw OptionError("min_hz: must be in [10, max_hz = " + number(max_hz) + "), got " +
-                        number(min_hz));
+      throw OptionError("min_hz: must be in [10, max_hz = " + keypose::detail::to_text(max_hz) + "), got " +
+                        keypose::detail::to_text(min_hz));
     }
   }
 }
@@ -221,8 +217,8 @@ struct GotoOnset::Impl {
         count(lead_frames(n, hop) + hop),
         next_end(n) {
     if (hop > n) {
-      throw OptionError("hop_s: " + number(options.hop_s) + " s is " + std::to_string(hop) +
-                        " samples at " + number(rate_hz) + " Hz, longer than the " +
+      throw OptionError("hop_s: " + keypose::detail::to_text(options.hop_s) + " s is " + std::to_string(hop) +
+                        " samples at " + keypose::detail::to_text(rate_hz) + " Hz, longer than the " +
                         std::to_string(n) + "-sample window");
     }
     double sum = 0.0;
@@ -237,9 +233,9 @@ struct GotoOnset::Impl {
     if (kind == Spectrum::log_bands) {
       bands = make_bands(n, rate_hz, options.bands_per_octave, options.min_hz, options.max_hz);
       if (bands.empty()) {
-        throw OptionError("min_hz/max_hz: no band of " + number(options.bands_per_octave) +
-                          " per octave fits between " + number(options.min_hz) + " Hz and " +
-                          number(std::min(options.max_hz, 0.5 * rate_hz)) + " Hz");
+        throw OptionError("min_hz/max_hz: no band of " + keypose::detail::to_text(options.bands_per_octave) +
+                          " per octave fits between " + keypose::detail::to_text(options.min_hz) + " Hz and " +
+                          keypose::detail::to_text(std::min(options.max_hz, 0.5 * rate_hz)) + " Hz");
       }
       width = bands.size();
       power.assign(bins, 0.0f);
@@ -325,8 +321,8 @@ struct GotoOnset::Impl {
 GotoOnset::GotoOnset(const OnsetOptions& options, double rate_hz) {
   options.validate();
   if (!(rate_hz >= kMinAnalysisRateHz && rate_hz <= kMaxAnalysisRateHz)) {
-    throw OptionError("analysis rate: must be in [" + number(kMinAnalysisRateHz) + ", " +
-                      number(kMaxAnalysisRateHz) + "] Hz, got " + number(rate_hz) +
+    throw OptionError("analysis rate: must be in [" + keypose::detail::to_text(kMinAnalysisRateHz) + ", " +
+                      keypose::detail::to_text(kMaxAnalysisRateHz) + "] Hz, got " + keypose::detail::to_text(rate_hz) +
                       " (set analysis_rate_hz to resample)");
   }
   impl_ = std::make_unique<Impl>(options, rate_hz);
@@ -439,7 +435,7 @@ std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
                                   const OnsetOptions& options) {
   options.validate();
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
-    throw InputError("signal: sample rate must be a positive number, got " + number(rate_hz) +
+    throw InputError("signal: sample rate must be a positive number, got " + keypose::detail::to_text(rate_hz) +
                      " Hz");
   }
   if (options.analysis_rate_hz == 0.0 || options.analysis_rate_hz == rate_hz) {
@@ -450,8 +446,8 @@ std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
   const double analysis_rate_hz = options.analysis_rate_hz;
   detail::OnsetStream stream(options, analysis_rate_hz);
   if (!audio::detail::Resampler::supports(rate_hz, analysis_rate_hz)) {
-    throw InputError("signal: cannot resample from " + number(rate_hz) + " Hz to " +
-                     number(analysis_rate_hz) + " Hz");
+    throw InputError("signal: cannot resample from " + keypose::detail::to_text(rate_hz) + " Hz to " +
+                     keypose::detail::to_text(analysis_rate_hz) + " Hz");
   }
   audio::detail::Resampler resampler(rate_hz, analysis_rate_hz);
   constexpr std::size_t kBlock = 8192;

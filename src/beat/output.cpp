@@ -1,3 +1,4 @@
+#include "core/text_internal.hpp"
 #include "keypose/beat/output.hpp"
 
 #include <algorithm>
@@ -13,12 +14,6 @@ namespace {
 using nlohmann::ordered_json;
 
 /// The shortest text that reads back as `v` ("" for NaN and infinities).
-std::string number(double v) {
-  if (!std::isfinite(v)) return "";
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
 
 ordered_json json_number(double v) {
   return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr);
@@ -37,7 +32,7 @@ std::size_t nearest_beat(const std::vector<double>& beats, double t) {
 
 std::string to_lines(const BeatResult& result) {
   std::string out;
-  for (const double t : result.beats_s) out += number(t) + '\n';
+  for (const double t : result.beats_s) out += keypose::detail::shortest(t) + '\n';
   return out;
 }
 
@@ -78,7 +73,7 @@ std::string to_sonic_visualiser_tsv(const BeatResult& result) {
   const std::vector<int> labels = beat_labels(result);
   std::string out;
   for (std::size_t i = 0; i < result.beats_s.size(); ++i) {
-    out += number(result.beats_s[i]) + '\t' + std::to_string(labels[i]) + '\n';
+    out += keypose::detail::shortest(result.beats_s[i]) + '\t' + std::to_string(labels[i]) + '\n';
   }
   return out;
 }

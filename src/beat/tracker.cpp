@@ -11,6 +11,7 @@
 //   3. beats = phase + k · period over the whole signal.
 //
 // docs/beat.md gives the reasons for each choice and the confidence's definition.
+#include "core/text_internal.hpp"
 #include "keypose/beat/tracker.hpp"
 
 #include <algorithm>
@@ -46,8 +47,7 @@ constexpr double kMinPeriodsInSignal = 2.0;
 constexpr double kAutocorrelationSmoothingValues = 2.0;
 /// Step 1 scores a lag L by the autocorrelation summed at L, 2L, …, kCombMultiples·L (a metrical
 /// comb, docs/beat.md "Tempo"): a beat period recurs at every beat of the bar, while a period
-/// made of accents that straddle beats (the 3+3+2 of Latin rhythms) does not. Measured on the
-/// shared beat set: mean F 0.681 with the autocorrelation alone, 0.718 with the comb.
+/// made of accents that straddle beats (the 3+3+2 of Latin rhythms) does not (docs/beat.md).
 constexpr std::size_t kCombMultiples = 4;
 /// Dynamic mode: the tempo prior of step 1, a log-Gaussian over the period centred at 120 BPM
 /// with a standard deviation of one octave (Ellis 2007; librosa's defaults): the listener's
@@ -96,11 +96,6 @@ constexpr int kFineSteps = 16;
 constexpr std::size_t kReadBlockFrames = 16384;
 constexpr std::size_t kPipeBlocks = 8;
 
-std::string number(double v) {
-  std::ostringstream ss;
-  ss << v;
-  return ss.str();
-}
 
 // D linearly interpolated at position x ∈ [0, size − 1].
 double sample_at(std::span<const float> d, double x) {
@@ -516,7 +511,7 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
   options.validate();
   if (!(onset_rate_hz > 0.0) || !std::isfinite(onset_rate_hz)) {
     throw InputError("onset function: rate must be a positive number, got " +
-                     number(onset_rate_hz) + " Hz");
+                     keypose::detail::to_text(onset_rate_hz) + " Hz");
   }
   for (std::size_t i = 0; i < onset.size(); ++i) {
     if (!std::isfinite(onset[i])) {
@@ -527,10 +522,10 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
   const double lag_max = onset_rate_hz * 60.0 / options.min_bpm;
   if (lag_min < kMinPeriodValues) {
     throw OptionError(
-        "max_bpm: the shortest period, 60 / max_bpm = " + number(60.0 / options.max_bpm) +
-        " s, must span at least " + number(kMinPeriodValues) + " onset values (" +
-        number(kMinPeriodValues / onset_rate_hz) + " s at " + number(onset_rate_hz) +
-        " values/s), got max_bpm = " + number(options.max_bpm));
+        "max_bpm: the shortest period, 60 / max_bpm = " + keypose::detail::to_text(60.0 / options.max_bpm) +
+        " s, must span at least " + keypose::detail::to_text(kMinPeriodValues) + " onset values (" +
+        keypose::detail::to_text(kMinPeriodValues / onset_rate_hz) + " s at " + keypose::detail::to_text(onset_rate_hz) +
+        " values/s), got max_bpm = " + keypose::detail::to_text(options.max_bpm));
   }
 
   BeatResult result;
@@ -558,11 +553,11 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
   const std::span<const float> d = cleaned;
   const double k = static_cast<double>(d.size());
   if (k < kMinPeriodsInSignal * lag_max) {
-    return give_up("too short for beat tracking: " + number(k / onset_rate_hz) +
+    return give_up("too short for beat tracking: " + keypose::detail::to_text(k / onset_rate_hz) +
                    " s of onsets, at least " +
-                   number(kMinPeriodsInSignal * lag_max / onset_rate_hz) + " s needed (" +
-                   number(kMinPeriodsInSignal) +
-                   " periods at min_bpm = " + number(options.min_bpm) + "); no beats");
+                   keypose::detail::to_text(kMinPeriodsInSignal * lag_max / onset_rate_hz) + " s needed (" +
+                   keypose::detail::to_text(kMinPeriodsInSignal) +
+                   " periods at min_bpm = " + keypose::detail::to_text(options.min_bpm) + "); no beats");
   }
   if (std::all_of(d.begin(), d.end(), [](float v) { return v == 0.0f; })) {
     return give_up("silent (or a steady signal: DC, a held tone): the onset function is zero everywhere; no beats");
@@ -586,7 +581,7 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
   }
   if (!found) {
     result.warnings.push_back("the autocorrelation of the onset function has no peak within [" +
-                              number(options.min_bpm) + ", " + number(options.max_bpm) +
+                              keypose::detail::to_text(options.min_bpm) + ", " + keypose::detail::to_text(options.max_bpm) +
                               "] BPM; the strongest lag, at the edge of the range, was used");
   }
   if (options.mode == TempoMode::dynamic) {
@@ -660,18 +655,18 @@ const char* to_string(TempoMode mode) noexcept {
 void TrackOptions::validate() const {
   onset.validate();
   if (!(min_bpm > 0.0 && min_bpm < max_bpm) || !std::isfinite(min_bpm)) {
-    throw OptionError("min_bpm: must be in (0, max_bpm) = (0, " + number(max_bpm) +
-                      ") beat/min, got " + number(min_bpm));
+    throw OptionError("min_bpm: must be in (0, max_bpm) = (0, " + keypose::detail::to_text(max_bpm) +
+                      ") beat/min, got " + keypose::detail::to_text(min_bpm));
   }
   if (!(max_bpm > min_bpm && max_bpm <= kMaxBpmLimit)) {
-    throw OptionError("max_bpm: must be in (min_bpm, " + number(kMaxBpmLimit) + "] = (" +
-                      number(min_bpm) + ", " + number(kMaxBpmLimit) + "] beat/min, got " +
-                      number(max_bpm));
+    throw OptionError("max_bpm: must be in (min_bpm, " + keypose::detail::to_text(kMaxBpmLimit) + "] = (" +
+                      keypose::detail::to_text(min_bpm) + ", " + keypose::detail::to_text(kMaxBpmLimit) + "] beat/min, got " +
+                      keypose::detail::to_text(max_bpm));
   }
   if (tempo_hint_bpm != 0.0 && !(tempo_hint_bpm >= min_bpm && tempo_hint_bpm <= max_bpm)) {
     throw OptionError("tempo_hint_bpm: must be 0 (none) or in [min_bpm, max_bpm] = [" +
-                      number(min_bpm) + ", " + number(max_bpm) + "] beat/min, got " +
-                      number(tempo_hint_bpm));
+                      keypose::detail::to_text(min_bpm) + ", " + keypose::detail::to_text(max_bpm) + "] beat/min, got " +
+                      keypose::detail::to_text(tempo_hint_bpm));
   }
 }
 

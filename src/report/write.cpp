@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::report {
@@ -18,12 +19,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using nlohmann::ordered_json;
 
-std::string number(double value) {
-  if (!std::isfinite(value)) return "";
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, res.ptr);
-}
+std::string number(double value) { return detail::shortest(value); }
 
 namespace {
 
