@@ -7,6 +7,7 @@
 
 #include "core/atomic_file_internal.hpp"
 #include "keypose/error.hpp"
+#include "motion/body_names_internal.hpp"
 
 namespace keypose::pause {
 
@@ -55,6 +56,36 @@ std::vector<double> read_weights(const std::string& path, const std::vector<std:
     w[it->second] = x;
   }
   return w;
+}
+
+const std::vector<std::string>& weight_presets() {
+  static const std::vector<std::string> presets = {"uniform", "extremities"};
+  return presets;
+}
+
+std::vector<double> preset_weights(const std::string& preset, const std::vector<std::string>& names) {
+  // Extremities count twice: they carry most of a dance's expression and stop at its poses,
+  // while the trunk keeps drifting.
+  constexpr double kExtremityWeight = 2.0;
+  if (preset == "uniform") return std::vector<double>(names.size(), 1.0);
+  if (preset == "extremities") {
+    std::vector<double> w(names.size(), 1.0);
+    bool found = false;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (motion::detail::body_part(names[i]) != motion::detail::BodyPart::other) {
+        w[i] = kExtremityWeight;
+        found = true;
+      }
+    }
+    if (!found) {
+      throw InputError("weights preset \"extremities\": no point is named as a hand, foot or head "
+                       "(e.g. LFHD, Head, LWRA, LeftHand, LANK, LeftFoot, RTOE)");
+    }
+    return w;
+  }
+  std::string list;
+  for (const auto& p : weight_presets()) list += (list.empty() ? "" : ", ") + p;
+  throw OptionError("weights preset: expected one of " + list + ", got \"" + preset + "\"");
 }
 
 }  // namespace keypose::pause

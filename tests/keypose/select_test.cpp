@@ -53,7 +53,9 @@ TEST(SelectKeyposes, BeatsOutsideTheMotionAndOnInvalidFramesAreSkipped) {
     return std::array<double, 3>{static_cast<double>(f), 0, 0};
   });
   raw.positions[20 * 3] = std::nan("");  // frame 20 missing
-  const auto clip = motion::prepare(raw);
+  motion::PrepareOptions keep_gaps;  // a one-frame gap would be filled by default
+  keep_gaps.gap_fill = motion::GapFill::none;
+  const auto clip = motion::prepare(raw, keep_gaps);
   const std::vector<pause::Candidate> c = {cand(20, rate), cand(30, rate)};
   const Result r = select_keyposes(clip, {-1.0, 2.0, 3.0, 100.0}, c);
   EXPECT_EQ(r.beats_in_motion, 2u);

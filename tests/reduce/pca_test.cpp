@@ -154,7 +154,9 @@ TEST(UniformFrames, EvenlySpacedOverValidFrames) {
   });
   EXPECT_EQ(uniform_frames(motion::prepare(raw), 3), (std::vector<std::size_t>{0, 5, 10}));
   raw.positions[4 * 3] = std::nan("");  // frame 4 missing
-  const auto clip = motion::prepare(raw);
+  motion::PrepareOptions keep_gaps;  // a one-frame gap would be filled by default
+  keep_gaps.gap_fill = motion::GapFill::none;
+  const auto clip = motion::prepare(raw, keep_gaps);
   const auto u = uniform_frames(clip, 10);
   EXPECT_EQ(u, (std::vector<std::size_t>{0, 1, 2, 3, 5, 6, 7, 8, 9, 10}));
   EXPECT_EQ(uniform_frames(clip, 1).size(), 1u);
@@ -168,7 +170,9 @@ TEST(Reduce, ThreeBasesAndErrorsOverValidFramesOnly) {
     return std::array<double, 3>{std::sin(t * (mm + 1)), 1 + std::cos(t + mm), std::sin(0.3 * t * mm)};
   });
   raw.positions[50 * 9 + 2] = std::nan("");
-  const auto clip = motion::prepare(raw);
+  motion::PrepareOptions keep_gaps;  // a one-frame gap would be filled by default
+  keep_gaps.gap_fill = motion::GapFill::none;
+  const auto clip = motion::prepare(raw, keep_gaps);
   Options o;
   o.space = PoseSpace::world;
   o.dim = 2;

@@ -1,7 +1,9 @@
 // Motion data: raw as a file says it, and the prepared clip that every later stage trusts.
 //
 //   reader ─► RawMotion (names, native units and axes, native rate, what the file said)
-//          ─► prepare()  (validate once; units → metres; up axis → y; frozen runs → invalid)
+//          ─► prepare()  (validate once; frozen runs → invalid; unseen points dropped;
+//                         units → metres; gaps filled; up axis → +y; optional low-pass;
+//                         body centre and heading pair found)
 //          ─► Clip       (immutable; metres, right-handed, y up)
 #pragma once
 
@@ -11,6 +13,8 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace keypose::motion {
@@ -37,9 +41,13 @@ double metres_per(LengthUnit unit) noexcept;
 /// "m", "cm" or "mm".
 const char* to_string(LengthUnit unit) noexcept;
 
-/// Which file axis points up. Internally y is up; prepare() rotates the others onto it.
-enum class UpAxis { x, y, z };
+/// Which file axis points up (`minus_z`: the file's −z points up, i.e. its z points down).
+/// Internally +y is up; prepare() rotates the others onto it with a proper rotation.
+enum class UpAxis { x, y, z, minus_x, minus_y, minus_z };
+/// "x", "y", "z", "-x", "-y" or "-z".
 const char* to_string(UpAxis axis) noexcept;
+/// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x" …; case-insensitive). Throws OptionError.
+UpAxis parse_up_axis(std::string_view text);
 
 /// Motion exactly as a file holds it. Readers fill this and never convert.
 struct RawMotion {
@@ -52,7 +60,12 @@ struct RawMotion {
   /// A missing sample is NaN.
   std::vector<double> positions;
   LengthUnit unit = LengthUnit::metre;
+  bool unit_stated = true;       ///< false when the file does not say (the reader's assumption)
   UpAxis up_axis = UpAxis::y;
+  bool up_axis_stated = true;    ///< false when the file does not say (the reader's assumption)
+  double first_time_s = 0.0;     ///< time of frame 0 in the file's own clock (C3D first frame, TRC time)
+  /// Format-specific facts for `keypose info` (e.g. {"processor", "DEC"}, {"storage", "int16"}).
+  std::vector<std::pair<std::string, std::string>> facts;
   /// Per frame, 1 where the reader itself saw a frozen stream (e.g. a root track that repeats
   /// bit for bit while the rest moves). Empty means "none seen". prepare() adds its own check.
   std::vector<std::uint8_t> reader_frozen;
@@ -65,12 +78,52 @@ struct RawMotion {
   std::vector<std::string> warnings;
 };
 
+/// How gaps (missing samples of a point) are filled.
+enum class GapFill {
+  none,    ///< left as gaps
+  linear,  ///< straight line between the samples either side
+  cubic,   ///< shape-preserving piecewise cubic (PCHIP, Fritsch–Carlson): no overshoot (default)
+};
+const char* to_string(GapFill fill) noexcept;
+/// Parses "none", "linear" or "cubic". Throws OptionError.
+GapFill parse_gap_fill(std::string_view text);
+
 /// Options of prepare().
 struct PrepareOptions {
   /// A run of at least this many consecutive bit-identical frames is a frozen capture and is
   /// marked invalid. 2 (one exact repeat) by default: real capture noise never repeats every
-  /// coordinate of every point bit for bit. 0 disables the check. Range 0 or ≥ 2.
+  /// coordinate of every point bit for bit. 0 disables the check. Range 0 or ≥ 2. Judged on the
+  /// data as stored, before any gap filling or filtering.
   std::size_t frozen_min_frames = 2;
+  /// The file's up axis, overriding what it says and what the data shows. Unset (default): the
+  /// axis the file states, unless it states none or the data contradicts it (the body's long
+  /// axis; the floor side: the end whose extreme moves least, or head and feet found by name),
+  /// then the detected one, with a warning. Fewer than 8 points: no detection.
+  std::optional<UpAxis> up_axis;
+  bool detect_up_axis = true;  ///< false: trust the file (or `up_axis`) without looking
+  GapFill gap_fill = GapFill::cubic;
+  /// Gaps (runs of missing samples of one point) of at most this duration (missing frames /
+  /// rate) with samples on both sides are filled; longer ones and gaps at either end stay
+  /// gaps (their frames are invalid). Default 0.25 s: shorter than half a beat at 120 BPM, so
+  /// that a fill never hides or invents a whole pause. Range [0, 10] s; 0 fills nothing.
+  double max_gap_s = 0.25;
+  /// Zero-phase low-pass, Hz: a 2nd-order Butterworth section run forwards then backwards (4th
+  /// order, no phase shift) over each stretch of a point without gaps; `lowpass_hz` is the −3 dB
+  /// frequency of the whole (forward + backward) filter. 0 = off (default). Range 0 or
+  /// (0, rate / 2).
+  double lowpass_hz = 0.0;
+  /// Points never seen in any frame are dropped (with a warning). Default true.
+  bool drop_unseen = true;
+  /// Body centre by point names (their mean); empty = the reader's choice, else the pelvis
+  /// points found by name (LASI/RASI/LPSI/RPSI, LFWT/RFWT/LBWT/RBWT, Hips, pelvis, root, waist,
+  /// hip joints), else the centroid of all points. A name that is not a point is an OptionError.
+  std::vector<std::string> centre_names;
+  /// Heading pair (left, right) by point names; empty = the reader's, else found by name
+  /// (LASI/RASI, LFWT/RFWT, LeftUpLeg/RightUpLeg, lhipjoint/rhipjoint, …), else none. Two names
+  /// or none.
+  std::vector<std::string> heading_names;
+  /// Throws OptionError naming the option and its range (the rate-dependent bound of
+  /// `lowpass_hz` is checked by prepare()).
   void validate() const;
 };
 
@@ -114,6 +167,15 @@ class Clip {
   /// What the file said before preparation.
   LengthUnit source_unit() const noexcept { return source_unit_; }
   UpAxis source_up_axis() const noexcept { return source_up_axis_; }
+  /// The file axis that prepare() rotated onto +y (the option's, the file's or the detected one).
+  UpAxis up_axis() const noexcept { return up_axis_; }
+  /// True when `up_axis()` comes from looking at the data (the file stated none, or the data
+  /// contradicted it), not from the file or the options.
+  bool up_axis_detected() const noexcept { return up_axis_detected_; }
+  /// Names of the points dropped because no frame ever saw them.
+  const std::vector<std::string>& dropped_points() const noexcept { return dropped_points_; }
+  /// Samples (point × frame) filled by gap filling.
+  std::size_t filled_samples() const noexcept { return filled_samples_; }
   const std::vector<std::string>& warnings() const noexcept { return warnings_; }
 
   /// Body centre of frame f (mean of the centre markers), metres.
@@ -138,13 +200,33 @@ class Clip {
   std::string audio_path_;
   LengthUnit source_unit_ = LengthUnit::metre;
   UpAxis source_up_axis_ = UpAxis::y;
+  UpAxis up_axis_ = UpAxis::y;
+  bool up_axis_detected_ = false;
+  std::vector<std::string> dropped_points_;
+  std::size_t filled_samples_ = 0;
   std::vector<std::string> warnings_;
 };
 
-/// Validates a raw motion once and turns it into a Clip: units → metres, up axis → y
-/// (a right-handed rotation), frozen runs and non-finite frames marked invalid.
-/// Throws InputError when the raw motion is inconsistent (sizes, rate, indices), naming its source.
+/// Validates a raw motion once and turns it into a Clip, in this order: frozen runs found on the
+/// data as stored; points never seen dropped (names, bones, centre and heading remapped); units →
+/// metres; short gaps filled; up axis chosen (options, file, detection) and rotated onto +y (a
+/// proper rotation); optional zero-phase low-pass; body centre and heading pair resolved (by
+/// options, reader, or point names); frozen frames and frames still missing a coordinate marked
+/// invalid (docs/formats.md, "Preparation (all formats)"). Throws InputError when the raw motion is inconsistent (sizes, rate, indices), naming
+/// its source; OptionError for options that do not fit it (a centre name that is not a point, a
+/// low-pass cutoff at or above rate / 2).
 Clip prepare(RawMotion raw, const PrepareOptions& options = {});
+
+/// The file axis that points up, as prepare() chooses it: `option` when given, else the file's
+/// unless it states none or the data contradicts it (then the detected one). Warnings (an
+/// override, a guessed sign) are appended to `warnings`.
+UpAxis choose_up_axis(const RawMotion& raw, std::optional<UpAxis> option,
+                      std::vector<std::string>& warnings);
+
+/// Turns a raw motion so that its file axis `up` points along +y, by the proper rotation prepare()
+/// uses, and records y as its stated up axis: for writing y-up files (OpenSim expects a TRC with
+/// y up). Nothing else changes (unit, gaps, names). `keypose convert --y-up`.
+void turn_to_y_up(RawMotion& raw, UpAxis up) noexcept;
 
 /// Marks runs of ≥ `min_run` consecutive bit-identical records of `stride` doubles each
 /// (1 = frozen). Every frame of such a run is marked, the first one included.

@@ -13,4 +13,13 @@ namespace keypose::pause {
 std::vector<double> read_weights(const std::string& path, const std::vector<std::string>& names,
                                  double default_weight = 1.0);
 
+/// Names of the weight presets: "uniform", "extremities".
+const std::vector<std::string>& weight_presets();
+
+/// Weights of a preset, one per name in `names`: "uniform" — every marker 1; "extremities" —
+/// hands, feet and head 2, the rest 1, the parts found by name (LFHD, Head, Nose; LWRA, RFIN,
+/// LeftHand, rhand, Wrist; LANK, LHEE, RTOE, LeftFoot, ltoes, R.Heel, …). Throws OptionError for
+/// an unknown preset, InputError when "extremities" finds none of these parts in `names`.
+std::vector<double> preset_weights(const std::string& preset, const std::vector<std::string>& names);
+
 }  // namespace keypose::pause
