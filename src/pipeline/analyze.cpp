@@ -6,13 +6,13 @@
 
 #include "keypose/audio/decode.hpp"
 #include "keypose/error.hpp"
-#include "keypose/io/dance_folder.hpp"
 
 namespace keypose::pipeline {
 
 namespace fs = std::filesystem;
 
 void AnalyzeOptions::validate() const {
+  read.validate();
   prepare.validate();
   beat.validate();
   keypose.validate();
@@ -22,23 +22,22 @@ void AnalyzeOptions::validate() const {
   // pause and reduce options depend on the clip (marker count): validated in their stages.
 }
 
-motion::Clip load_motion(const std::string& path, const motion::PrepareOptions& options) {
+motion::Clip load_motion(const std::string& path, const io::ReadOptions& read,
+                         const motion::PrepareOptions& prepare) {
+  read.validate();
+  prepare.validate();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path + ": no such file or folder");
-  if (fs::is_directory(path, ec)) {
-    return motion::prepare(io::read_dance_folder(path), options);
-  }
-  const fs::path p(path);
-  if (p.filename() == "skeletons.json") {
-    return motion::prepare(io::read_dance_folder(p.parent_path().string()), options);
-  }
-  throw InputError(path + ": unsupported motion file (this version reads dance folders: a folder "
-                          "with skeletons.json, config.json and audio)");
+  return motion::prepare(io::read_motion(path, read), prepare);
+}
+
+motion::Clip load_motion(const std::string& path, const motion::PrepareOptions& options) {
+  return load_motion(path, io::ReadOptions{}, options);
 }
 
 AnalyzeResult analyze(const std::string& motion_path, const AnalyzeOptions& options) {
   options.validate();
-  return analyze(load_motion(motion_path, options.prepare), options);
+  return analyze(load_motion(motion_path, options.read, options.prepare), options);
 }
 
 AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options) {

@@ -1,6 +1,7 @@
 // keypose — the command-line tool. Parses arguments, calls the library, maps errors to exit
 // codes: 0 ok, 1 usage (bad arguments or options), 2 bad input, 3 internal error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -18,6 +19,7 @@
 #include "keypose/demo/score.hpp"
 #include "keypose/demo/synth.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/motion_file.hpp"
 #include "keypose/pause/weights.hpp"
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/report/write.hpp"
@@ -31,6 +33,40 @@ constexpr int kExitOk = 0;
 constexpr int kExitUsage = 1;
 constexpr int kExitInput = 2;
 constexpr int kExitInternal = 3;
+
+// "a, b,c" → {"a", "b", "c"} (spaces around names dropped).
+std::vector<std::string> split_names(const std::string& list) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    std::string name = list.substr(start, comma - start);
+    const auto b = name.find_first_not_of(' ');
+    const auto e = name.find_last_not_of(' ');
+    out.push_back(b == std::string::npos ? std::string() : name.substr(b, e - b + 1));
+    start = comma + 1;
+  }
+  return out;
+}
+
+// How a motion file is read: shared by analyze, info and convert.
+struct ReadFlags {
+  double rate_hz = 0.0;
+  std::string asf;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--rate-hz", rate_hz,
+                   "Frame rate of the motion (Hz): for AMC, which stores none (default 120, CMU's), "
+                   "or to replace a file's wrong rate");
+    cmd.add_option("--asf", asf, "AMC: the skeleton file (default: the .asf beside the .amc)");
+  }
+  keypose::io::ReadOptions options() const {
+    keypose::io::ReadOptions o;
+    o.rate_hz = rate_hz;
+    o.asf_path = asf;
+    return o;
+  }
+};
 
 // Options shared by `analyze` and `demo`, bound to CLI11 flags.
 struct AnalyzeFlags {
@@ -50,11 +86,20 @@ struct AnalyzeFlags {
   double velocity_window_s = 0.2;
   double minimum_half_window_s = 0.1;
   std::string weights_file;
+  std::string weights_preset;
   double default_weight = 1.0;
   std::size_t frozen_min_frames = 2;
+  ReadFlags read;
+  std::string up_axis;  // "" = the file's, checked against the data
+  std::string gap_fill = keypose::motion::to_string(keypose::motion::PrepareOptions{}.gap_fill);
+  double max_gap_s = keypose::motion::PrepareOptions{}.max_gap_s;
+  double lowpass_hz = 0.0;
+  std::string centre;
+  std::string heading;
 
   void add_to(CLI::App& cmd, bool with_audio) {
     if (with_audio) {
+      read.add_to(cmd);
       cmd.add_option("--audio", audio, "Song file (WAV, FLAC, OGG, MP3); default: the song in a dance folder");
       cmd.add_option("--audio-offset-s", audio_offset_s,
                      "Song time (s) at which motion frame 0 plays; default: from the motion's files")
@@ -86,13 +131,36 @@ struct AnalyzeFlags {
     cmd.add_option("--minimum-half-window-s", minimum_half_window_s,
                    "A local minimum is the lowest value within ± this (s)")
         ->capture_default_str();
-    cmd.add_option("--weights", weights_file, "Marker weights file: lines \"name,weight\"")
-        ->check(CLI::ExistingFile);
+    auto* weights = cmd.add_option("--weights", weights_file, "Marker weights file: lines \"name,weight\"")
+                        ->check(CLI::ExistingFile);
+    cmd.add_option("--weights-preset", weights_preset,
+                   "Marker weights by name: uniform | extremities (hands, feet and head ×2)")
+        ->check(CLI::IsMember(keypose::pause::weight_presets()))
+        ->excludes(weights);
     cmd.add_option("--default-weight", default_weight, "Weight of markers a --weights file does not list")
         ->capture_default_str();
     cmd.add_option("--frozen-min-frames", frozen_min_frames,
                    "Runs of at least this many bit-identical frames are frozen capture (0 = off)")
         ->capture_default_str();
+    cmd.add_option("--up-axis", up_axis,
+                   "The file's up axis: x | y | z | -x | -y | -z (-z: the file's z points down); "
+                   "default: what the file says, unless the data shows otherwise")
+        ->check(CLI::IsMember({"x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z"}));
+    cmd.add_option("--gap-fill", gap_fill,
+                   "Filling of short gaps: none | linear | cubic (shape-preserving, no overshoot)")
+        ->check(CLI::IsMember({"none", "linear", "cubic"}))
+        ->capture_default_str();
+    cmd.add_option("--max-gap-s", max_gap_s, "Gaps up to this long (s) are filled; longer ones stay gaps")
+        ->capture_default_str();
+    cmd.add_option("--lowpass-hz", lowpass_hz,
+                   "Zero-phase Butterworth low-pass of the trajectories, -3 dB frequency (Hz; 0 = off)")
+        ->capture_default_str();
+    cmd.add_option("--centre", centre,
+                   "Body centre: the mean of these points, NAME[,NAME…]; default: the reader's, else "
+                   "the pelvis found by name, else the centroid");
+    cmd.add_option("--heading", heading,
+                   "Heading pair LEFT,RIGHT (points across the hips); default: the reader's, else found "
+                   "by name");
   }
 
   AnalyzeOptions options() const {
@@ -116,6 +184,19 @@ struct AnalyzeFlags {
     o.pause.velocity_window_s = velocity_window_s;
     o.pause.minimum_half_window_s = minimum_half_window_s;
     o.prepare.frozen_min_frames = frozen_min_frames;
+    o.read = read.options();
+    if (!up_axis.empty()) o.prepare.up_axis = keypose::motion::parse_up_axis(up_axis);
+    o.prepare.gap_fill = keypose::motion::parse_gap_fill(gap_fill);
+    o.prepare.max_gap_s = max_gap_s;
+    o.prepare.lowpass_hz = lowpass_hz;
+    if (!centre.empty()) o.prepare.centre_names = split_names(centre);
+    if (!heading.empty()) {
+      o.prepare.heading_names = split_names(heading);
+      if (o.prepare.heading_names.size() != 2) {
+        throw keypose::OptionError("--heading: expected LEFT,RIGHT (two point names), got \"" +
+                                   heading + "\"");
+      }
+    }
     return o;
   }
 };
@@ -129,6 +210,11 @@ std::string pct(double x) {
 void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string& out_dir) {
   std::printf("motion   %s: %zu frames at %g Hz (%zu valid), %zu markers\n", r.clip.source().c_str(),
               r.clip.frames(), r.clip.rate_hz(), r.clip.valid_frames(), r.clip.markers());
+  std::printf("prepare  file in %s, up axis %s%s; %zu samples filled, %zu points dropped\n",
+              keypose::motion::to_string(r.clip.source_unit()),
+              keypose::motion::to_string(r.clip.up_axis()),
+              r.clip.up_axis_detected() ? " (detected)" : "", r.clip.filled_samples(),
+              r.clip.dropped_points().size());
   std::printf("song     %s: %.1f s, offset %.2f s\n", r.audio.path.c_str(), r.audio.duration_s,
               r.audio.offset_s);
   std::printf("tempo    %.1f BPM, %zu beats in the motion\n", r.beats.tempo_bpm, r.beats_motion_s.size());
@@ -156,6 +242,8 @@ AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::
   AnalyzeOptions o = flags.options();
   if (!flags.weights_file.empty()) {
     o.pause.weights = keypose::pause::read_weights(flags.weights_file, clip.names(), flags.default_weight);
+  } else if (!flags.weights_preset.empty()) {
+    o.pause.weights = keypose::pause::preset_weights(flags.weights_preset, clip.names());
   }
   return o;
 }
@@ -163,7 +251,7 @@ AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::
 int run_analyze(const std::string& motion_path, const std::string& out_dir, const AnalyzeFlags& flags) {
   const AnalyzeOptions base = flags.options();
   base.validate();
-  keypose::motion::Clip clip = keypose::pipeline::load_motion(motion_path, base.prepare);
+  keypose::motion::Clip clip = keypose::pipeline::load_motion(motion_path, base.read, base.prepare);
   const AnalyzeOptions o = finish_options(flags, clip);
   const auto result = keypose::pipeline::analyze(std::move(clip), o);
   keypose::report::write_analysis(result, out_dir);
@@ -350,7 +438,7 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   const fs::path input = fs::path(out_dir) / "input";
   std::printf("demo     writing a synthetic dance and its song to %s\n", input.string().c_str());
   const keypose::demo::Truth truth = keypose::demo::write_demo_dance(input.string(), demo_options);
-  keypose::motion::Clip clip = keypose::pipeline::load_motion(input.string(), base.prepare);
+  keypose::motion::Clip clip = keypose::pipeline::load_motion(input.string(), base.read, base.prepare);
   const AnalyzeOptions o = finish_options(flags, clip);
   const double rate = clip.rate_hz();
   const auto result = keypose::pipeline::analyze(std::move(clip), o);
@@ -366,6 +454,38 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   return kExitOk;
 }
 
+int run_info(const std::string& path, const ReadFlags& flags) {
+  const keypose::motion::RawMotion raw = keypose::io::read_motion(path, flags.options());
+  const std::string json = keypose::io::describe_json(raw);
+  std::fwrite(json.data(), 1, json.size(), stdout);
+  return kExitOk;
+}
+
+struct ConvertFlags {
+  ReadFlags read;
+  bool y_up = false;
+  std::string up_axis;  // with --y-up: the file's up axis; "" = the file's, checked against the data
+};
+
+int run_convert(const std::string& in, const std::string& out, const ConvertFlags& flags) {
+  keypose::motion::RawMotion raw = keypose::io::read_motion(in, flags.read.options());
+  std::string turned;
+  if (flags.y_up) {
+    std::optional<keypose::motion::UpAxis> option;
+    if (!flags.up_axis.empty()) option = keypose::motion::parse_up_axis(flags.up_axis);
+    const keypose::motion::UpAxis up = keypose::motion::choose_up_axis(raw, option, raw.warnings);
+    keypose::motion::turn_to_y_up(raw, up);
+    turned = std::string(", turned from ") + keypose::motion::to_string(up) + " up to y up";
+  }
+  std::vector<std::string> warnings = raw.warnings;
+  for (auto& w : keypose::io::write_motion(out, raw)) warnings.push_back(std::move(w));
+  for (const auto& w : warnings) std::fprintf(stderr, "keypose convert: warning: %s\n", w.c_str());
+  std::printf("wrote    %s: %zu frames at %g Hz, %zu points, %s, %s up%s, from %s\n", out.c_str(),
+              raw.frames, raw.rate_hz, raw.names.size(), keypose::motion::to_string(raw.unit),
+              keypose::motion::to_string(raw.up_axis), turned.c_str(), in.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 static int run(int argc, char** argv) {
@@ -378,7 +498,9 @@ static int run(int argc, char** argv) {
       "analyze", "Find the keyposes of a dance and build its PCA representations");
   std::string motion_path, out_dir;
   AnalyzeFlags analyze_flags;
-  analyze->add_option("MOTION", motion_path, "A dance folder (skeletons.json, config.json, audio.*)")
+  analyze->add_option("MOTION", motion_path,
+                      "A motion: dance folder (skeletons.json, config.json, audio.*), .c3d, .bvh, "
+                      ".amc (+ .asf), .trc or .csv")
       ->required();
   analyze->add_option("--out", out_dir, "Output folder (created; files replaced all or nothing)")->required();
   analyze_flags.add_to(*analyze, true);
@@ -397,6 +519,40 @@ static int run(int argc, char** argv) {
       "  keypose beats --eval song.beats song.wav     score against one annotation file\n"
       "  keypose beats --eval annotations/ data/*.wav --group-by-prefix --format json\n"
       "  keypose beats --eval annotations/ --from-beats other_tracker/*.txt");
+
+  // info
+  auto* info = app.add_subcommand(
+      "info", "Describe a motion as stored, before preparation (JSON): format, frames, rate, markers, "
+              "units, up axis, gaps per marker, warnings, format facts");
+  std::string info_path;
+  ReadFlags info_flags;
+  info->add_option("MOTION", info_path, "A dance folder, .c3d, .bvh, .amc, .trc or .csv")->required();
+  info_flags.add_to(*info);
+
+  // convert
+  auto* convert = app.add_subcommand(
+      "convert", "Convert a motion by extension (.trc, .c3d, .csv): reads it raw and writes it raw");
+  std::string convert_in, convert_out;
+  ConvertFlags convert_flags;
+  convert->add_option("IN", convert_in, "A dance folder, .c3d, .bvh, .amc, .trc or .csv")->required();
+  convert->add_option("OUT", convert_out, "The file to write: .trc, .c3d or .csv (written all or nothing)")
+      ->required();
+  convert_flags.read.add_to(*convert);
+  auto* y_up = convert->add_flag("--y-up", convert_flags.y_up,
+                                 "Turn the motion so that its up axis points along +y (OpenSim expects "
+                                 "y-up TRC)");
+  convert
+      ->add_option("--up-axis", convert_flags.up_axis,
+                   "With --y-up: the file's up axis, x | y | z | -x | -y | -z; default: what the "
+                   "file says, unless the data shows otherwise (as analyze decides)")
+      ->check(CLI::IsMember({"x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z"}))
+      ->needs(y_up);
+  convert->footer(
+      "What the file said is what is written: the same numbers, the same unit and the same axes.\n"
+      "Nothing is prepared (no unit conversion, no gap filling, no filter): gaps stay gaps. Only\n"
+      "--y-up changes the numbers, by a rotation. TRC and CSV do not record the up axis (readers\n"
+      "assume y and `keypose analyze` checks it against the data); CSV names its unit in its\n"
+      "columns (LFHD_x_mm).");
 
   // demo
   auto* demo = app.add_subcommand(
@@ -422,6 +578,8 @@ static int run(int argc, char** argv) {
   try {
     if (*analyze) return run_analyze(motion_path, out_dir, analyze_flags);
     if (*beats) return run_beats(beats_flags);
+    if (*info) return run_info(info_path, info_flags);
+    if (*convert) return run_convert(convert_in, convert_out, convert_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
   } catch (const keypose::OptionError& e) {
     std::fprintf(stderr, "keypose: bad option: %s\n", e.what());

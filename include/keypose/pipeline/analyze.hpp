@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "keypose/beat/tracker.hpp"
+#include "keypose/io/motion_file.hpp"
 #include "keypose/keypose/select.hpp"
 #include "keypose/motion/clip.hpp"
 #include "keypose/pause/energy.hpp"
@@ -14,6 +15,7 @@
 namespace keypose::pipeline {
 
 struct AnalyzeOptions {
+  io::ReadOptions read;  ///< how the motion file is read (rate, AMC skeleton)
   motion::PrepareOptions prepare;
   pause::Options pause;
   beat::TrackOptions beat;
@@ -48,7 +50,11 @@ struct AnalyzeResult {
   std::vector<std::string> warnings;  ///< every stage's warnings, prefixed by the stage
 };
 
-/// Reads a motion: a dance folder (or, later, any supported file). Returns the prepared clip.
+/// Reads any supported motion (io::read_motion: dance folder, C3D, BVH, ASF/AMC, TRC, CSV) and
+/// prepares it. Returns the prepared clip.
+motion::Clip load_motion(const std::string& path, const io::ReadOptions& read,
+                         const motion::PrepareOptions& prepare = {});
+/// The same with default read options.
 motion::Clip load_motion(const std::string& path, const motion::PrepareOptions& options = {});
 
 /// Runs the method end to end. Throws InputError / OptionError before anything is written.

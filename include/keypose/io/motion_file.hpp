@@ -1,0 +1,36 @@
+// Any motion file or dance folder, by extension (and content): read, describe, write.
+#pragma once
+
+#include <string>
+
+#include "keypose/motion/clip.hpp"
+
+namespace keypose::io {
+
+enum class MotionFormat { dance_folder, c3d, bvh, amc, trc, csv };
+const char* to_string(MotionFormat format) noexcept;
+
+/// The format of `path`: a folder with skeletons.json is a dance folder; otherwise by
+/// extension (.c3d, .bvh, .amc, .trc, .csv; case-insensitive). Throws InputError for others.
+MotionFormat detect_format(const std::string& path);
+
+struct ReadOptions {
+  /// Frame rate where the file stores none (AMC) or to override a wrong one; 0 = the file's
+  /// (AMC: 120 Hz, CMU's). Range 0 or (0, 10000].
+  double rate_hz = 0.0;
+  std::string asf_path;  ///< AMC: the skeleton file; "" = found beside the AMC
+  void validate() const;
+};
+
+/// Reads any supported motion as stored.
+motion::RawMotion read_motion(const std::string& path, const ReadOptions& options = {});
+
+/// Writes a motion by the extension of `path`: .trc, .c3d or .csv. Throws InputError for others.
+/// Returns warnings about what the written format cannot say as the motion does (write_trc).
+std::vector<std::string> write_motion(const std::string& path, const motion::RawMotion& motion);
+
+/// `keypose info`: the file as it is, before preparation, as JSON: format, frames, rate_hz,
+/// markers (names), units, up_axis, gaps (missing samples per marker), warnings, facts.
+std::string describe_json(const motion::RawMotion& motion);
+
+}  // namespace keypose::io

@@ -1,0 +1,195 @@
+#include "keypose/io/motion_file.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/text_internal.hpp"
+#include "keypose/error.hpp"
+#include "keypose/io/amc.hpp"
+#include "keypose/io/bvh.hpp"
+#include "keypose/io/c3d.hpp"
+#include "keypose/io/dance_folder.hpp"
+#include "keypose/io/trc.hpp"
+
+namespace keypose::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kMaxRate_hz = 10000.0;    // ReadOptions::rate_hz range
+constexpr double kAmcDefaultRate_hz = 120.0;  // CMU's capture rate
+constexpr const char* kSupported =
+    "a dance folder (with skeletons.json), .c3d, .bvh, .amc (with its .asf), .trc or .csv";
+
+std::string lower_extension(const fs::path& p) {
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+}  // namespace
+
+const char* to_string(MotionFormat format) noexcept {
+  switch (format) {
+    case MotionFormat::dance_folder: return "dance-folder";
+    case MotionFormat::c3d: return "c3d";
+    case MotionFormat::bvh: return "bvh";
+    case MotionFormat::amc: return "amc";
+    case MotionFormat::trc: return "trc";
+    case MotionFormat::csv: return "csv";
+  }
+  return "?";
+}
+
+MotionFormat detect_format(const std::string& path) {
+  const fs::path p(path);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    if (is_dance_folder(path)) return MotionFormat::dance_folder;
+    throw InputError(path + ": a folder without skeletons.json is not a motion; expected " + kSupported);
+  }
+  if (p.filename() == "skeletons.json") return MotionFormat::dance_folder;
+  const std::string ext = lower_extension(p);
+  if (ext == ".c3d") return MotionFormat::c3d;
+  if (ext == ".bvh") return MotionFormat::bvh;
+  if (ext == ".amc") return MotionFormat::amc;
+  if (ext == ".trc") return MotionFormat::trc;
+  if (ext == ".csv") return MotionFormat::csv;
+  throw InputError(path + ": unsupported motion format" +
+                   (ext.empty() ? std::string(" (no extension)") : " \"" + ext + "\"") +
+                   "; supported: " + kSupported);
+}
+
+void ReadOptions::validate() const {
+  if (!(rate_hz >= 0.0 && rate_hz <= kMaxRate_hz)) {
+    std::ostringstream ss;
+    ss << "rate_hz: must be 0 (the file's) or in (0, " << kMaxRate_hz << "] Hz, got " << rate_hz;
+    throw OptionError(ss.str());
+  }
+}
+
+motion::RawMotion read_motion(const std::string& path, const ReadOptions& options) {
+  options.validate();
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path + ": no such file or folder");
+  const MotionFormat format = detect_format(path);
+  if (!options.asf_path.empty() && format != MotionFormat::amc) {
+    throw OptionError("asf_path: a skeleton file goes with an .amc motion, not with " + path);
+  }
+  motion::RawMotion raw;
+  switch (format) {
+    case MotionFormat::dance_folder: {
+      const fs::path p(path);
+      raw = read_dance_folder(fs::is_directory(p, ec) ? path : p.parent_path().string());
+      break;
+    }
+    case MotionFormat::c3d: raw = read_c3d(path); break;
+    case MotionFormat::bvh: raw = read_bvh(path); break;
+    case MotionFormat::amc:
+      raw = read_amc(path, options.rate_hz > 0.0 ? options.rate_hz : kAmcDefaultRate_hz,
+                     options.asf_path);
+      if (options.rate_hz == 0.0) {
+        raw.warnings.emplace_back("AMC stores no frame rate: assuming CMU's 120 Hz (give the rate "
+                                  "if the take is otherwise, e.g. 60 Hz for CMU subjects 60 and 61)");
+      }
+      return raw;
+    case MotionFormat::trc: raw = read_trc(path); break;
+    case MotionFormat::csv: return read_csv(path, options.rate_hz);
+  }
+  if (options.rate_hz > 0.0 && options.rate_hz != raw.rate_hz) {
+    raw.warnings.push_back("frame rate " + keypose::detail::shortest(options.rate_hz) +
+                           " Hz given, replacing the file's " + keypose::detail::shortest(raw.rate_hz) + " Hz");
+    raw.facts.emplace_back("file_rate_hz", keypose::detail::shortest(raw.rate_hz));
+    raw.rate_hz = options.rate_hz;
+  }
+  return raw;
+}
+
+std::vector<std::string> write_motion(const std::string& path, const motion::RawMotion& motion) {
+  const std::string ext = lower_extension(fs::path(path));
+  if (ext == ".trc") return write_trc(path, motion);
+  if (ext == ".c3d") {
+    write_c3d(path, motion);
+    return {};
+  }
+  if (ext == ".csv") {
+    write_csv(path, motion);
+    return {};
+  }
+  throw InputError(path + ": cannot write motion as " +
+                   (ext.empty() ? std::string("a file without extension") : "\"" + ext + "\"") +
+                   "; writable: .trc, .c3d, .csv");
+}
+
+std::string describe_json(const motion::RawMotion& m) {
+  using nlohmann::ordered_json;
+  const std::size_t points = m.names.size();
+  const bool sized = m.positions.size() == m.frames * points * 3;
+
+  // Gaps: per point, the frames where its sample is missing (any coordinate not finite).
+  ordered_json gaps = ordered_json::object();
+  std::size_t missing_total = 0;
+  for (std::size_t j = 0; j < points; ++j) {
+    std::size_t missing = 0;
+    for (std::size_t f = 0; sized && f < m.frames; ++f) {
+      const double* p = m.positions.data() + (f * points + j) * 3;
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) ++missing;
+    }
+    missing_total += missing;
+    std::string key = m.names[j];
+    for (std::size_t k = 2; gaps.contains(key); ++k) key = m.names[j] + " (" + std::to_string(k) + ")";
+    gaps[key] = missing;
+  }
+  ordered_json facts = ordered_json::object();
+  for (const auto& [k, v] : m.facts) {
+    if (facts.contains(k)) {
+      facts[k] = facts[k].get<std::string>() + "; " + v;
+    } else {
+      facts[k] = v;
+    }
+  }
+  auto names_of = [&](const auto& indices) {
+    ordered_json a = ordered_json::array();
+    for (std::size_t i : indices) a.push_back(i < points ? m.names[i] : std::to_string(i));
+    return a;
+  };
+  std::size_t reader_frozen = 0;
+  for (auto f : m.reader_frozen) reader_frozen += f != 0 ? 1 : 0;
+  const double duration = m.frames > 0 && m.rate_hz > 0.0
+                              ? static_cast<double>(m.frames - 1) / m.rate_hz
+                              : 0.0;
+
+  ordered_json doc = {
+      {"source", m.source},
+      {"format", m.format},
+      {"frames", m.frames},
+      {"rate_hz", m.rate_hz},
+      {"first_time_s", m.first_time_s},
+      {"duration_s", duration},
+      {"marker_count", points},
+      {"markers", m.names},
+      {"units", motion::to_string(m.unit)},
+      {"units_stated", m.unit_stated},
+      {"up_axis", motion::to_string(m.up_axis)},
+      {"up_axis_stated", m.up_axis_stated},
+      {"missing_samples", missing_total},
+      {"gaps", gaps},
+      {"bones", m.bones.size()},
+      {"centre_points", names_of(m.centre_points)},
+      {"heading_pair", m.heading_pair ? names_of(*m.heading_pair) : ordered_json(nullptr)},
+      {"reader_frozen_frames", reader_frozen},
+      {"audio_path", m.audio_path},
+      {"audio_offset_s", m.audio_offset_s},
+      {"facts", facts},
+      {"warnings", m.warnings},
+  };
+  // Names from old files are not always UTF-8: replace what is not, rather than fail.
+  return doc.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n";
+}
+
+}  // namespace keypose::io
