@@ -34,7 +34,26 @@ string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_R
 string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 
 file(GLOB_RECURSE KEYPOSE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(keypose ${KEYPOSE_SOURCES})
+
+# The report's page, style and scripts, compiled in (docs/report.md): the binary needs no files.
+set(KEYPOSE_REPORT_ASSETS
+    report_template=${PROJECT_SOURCE_DIR}/assets/report/report.html
+    report_css=${PROJECT_SOURCE_DIR}/assets/report/report.css
+    player_js=${PROJECT_SOURCE_DIR}/assets/report/player.js
+    report_js=${PROJECT_SOURCE_DIR}/assets/report/report.js)
+set(KEYPOSE_REPORT_ASSET_FILES ${KEYPOSE_REPORT_ASSETS})
+list(TRANSFORM KEYPOSE_REPORT_ASSET_FILES REPLACE "^[a-z_]+=" "")
+list(JOIN KEYPOSE_REPORT_ASSETS "|" KEYPOSE_REPORT_ASSETS_ARG)
+set(KEYPOSE_REPORT_ASSETS_CPP ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
+add_custom_command(
+  OUTPUT ${KEYPOSE_REPORT_ASSETS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${KEYPOSE_REPORT_ASSETS_CPP} -DNAMESPACE=keypose::report::detail
+          "-DASSETS=${KEYPOSE_REPORT_ASSETS_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  DEPENDS ${KEYPOSE_REPORT_ASSET_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  COMMENT "Embedding the report's assets"
+  VERBATIM)
+
+add_library(keypose ${KEYPOSE_SOURCES} ${KEYPOSE_REPORT_ASSETS_CPP})
 add_library(keypose::keypose ALIAS keypose)
 target_include_directories(keypose
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

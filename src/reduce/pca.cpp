@@ -301,8 +301,7 @@ Result reduce(const motion::Clip& clip, const std::vector<std::size_t>& keypose_
   if (all.size() >= 2) {
     const Basis b = Basis::fit(poses, all);
     r.all_frames = std::make_unique<BasisResult>(evaluate(clip, poses, b, "all_frames", all,
-                                                          options.dim, keypose_frames,
-                                                          options.keep_reconstructions));
+                                                          options.dim, keypose_frames, false));
   } else {
     r.warnings.emplace_back("fewer than 2 valid frames: no PCA basis at all");
   }

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file_internal.hpp"
 #include "core/text_internal.hpp"
+#include "keypose/report/figures.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::report {
@@ -272,14 +273,24 @@ std::vector<std::string> write_files(const std::string& out_dir_string,
   std::vector<std::string> written;
   try {
     for (const auto& [name, content] : files) {
-      detail::write_file_atomically(staging / name, content);
+      const fs::path target = staging / name;
+      if (target.parent_path() != staging) {
+        fs::create_directories(target.parent_path(), ec);
+        if (ec) throw InputError(target.parent_path().string() + ": cannot create folder: " + ec.message());
+      }
+      detail::write_file_atomically(target, content);
     }
     if (!exists) {
       fs::rename(staging, out_dir, ec);
       if (ec) throw InputError(out_dir.string() + ": cannot move results into place: " + ec.message());
     } else {
       for (const auto& [name, content] : files) {
-        fs::rename(staging / name, out_dir / name, ec);
+        const fs::path target = out_dir / name;
+        if (target.parent_path() != out_dir) {
+          fs::create_directories(target.parent_path(), ec);
+          if (ec) throw InputError(target.parent_path().string() + ": cannot create folder: " + ec.message());
+        }
+        fs::rename(staging / name, target, ec);
         if (ec) throw InputError((out_dir / name).string() + ": cannot move into place: " + ec.message());
       }
       fs::remove_all(staging, ec);
@@ -294,7 +305,7 @@ std::vector<std::string> write_files(const std::string& out_dir_string,
 }
 
 std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& r, const std::string& out_dir,
-                                        const std::vector<ExtraFile>& extra) {
+                                        const std::vector<ExtraFile>& extra, const OutputOptions& options) {
   std::vector<ExtraFile> files = {
       {"result.json", result_json(r)},
       {"energy.csv", energy_csv(r)},
@@ -306,13 +317,30 @@ std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& r, const 
   if (r.reduction.all_frames) {
     files.emplace_back("latent_all_frames.csv", latent_csv(r, r.reduction.all_frames.get()));
   }
+  if (options.html) {
+    files.emplace_back("report.html", report_html(r, options.html_options));
+    if (options.html_options.audio == ReportAudio::link && !r.audio.path.empty()) {
+      files.emplace_back(linked_song_name(r), detail::read_file(r.audio.path));
+    }
+  }
+  if (options.svg_figures) {
+    for (auto& f : figures_svg(r)) files.emplace_back("figures/" + f.first, std::move(f.second));
+  }
   files.insert(files.end(), extra.begin(), extra.end());
   std::vector<std::string> written = write_files(out_dir, files);
-  // A latent file of an earlier run whose basis this run does not have would contradict
-  // result.json: remove it (it is our own output, named by us).
-  for (const char* name : {"latent_keypose.csv", "latent_uniform.csv", "latent_all_frames.csv"}) {
-    const bool ours = std::any_of(files.begin(), files.end(), [&](const ExtraFile& f) { return f.first == name; });
-    if (!ours) {
+  // A latent file, report or figure of an earlier run that this run does not write would
+  // contradict result.json: remove it (it is our own output, named by us).
+  std::vector<std::string> ours = {"latent_keypose.csv", "latent_uniform.csv", "latent_all_frames.csv",
+                                   "report.html"};
+  // (A song copy of an earlier `--report-audio link` run is left alone: the user may have put a
+  // file of that name there.)
+  for (const char* fig : {"timeline.svg", "keyposes.svg", "latent_keyposes.svg", "latent_keypose_basis.svg",
+                          "latent_uniform_basis.svg"}) {
+    ours.push_back(std::string("figures/") + fig);
+  }
+  for (const std::string& name : ours) {
+    const bool now = std::any_of(files.begin(), files.end(), [&](const ExtraFile& f) { return f.first == name; });
+    if (!now) {
       std::error_code ec;
       fs::remove(fs::path(out_dir) / name, ec);
     }

@@ -14,6 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using test::run_cli;
 using test::TempDir;
 
@@ -42,9 +43,13 @@ TEST(Cli, DemoWritesEveryOutput) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("precision"));
   for (const char* f : {"result.json", "energy.csv", "keyposes.csv", "latent_keypose.csv", "latent_uniform.csv",
-                        "beats.txt", "truth.json", "input/skeletons.json", "input/config.json", "input/audio.wav"}) {
+                        "beats.txt", "truth.json", "report.html", "input/skeletons.json", "input/config.json",
+                        "input/audio.wav"}) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   }
+  // The last line says where the report is.
+  const std::string last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
+  EXPECT_EQ(last, "report   " + fs::absolute(out / "report.html").lexically_normal().string() + "\n");
   const auto j = nlohmann::json::parse(test::read_text(out / "result.json"));
   for (const char* k : {"frames", "rate_hz", "tempo_bpm", "beats_s", "candidates", "keyposes", "pose_space", "dim"}) {
     EXPECT_TRUE(j.contains(k)) << k;
@@ -86,6 +91,29 @@ TEST(Cli, DemoWritesEveryOutput) {
   for (const auto& e : fs::directory_iterator(tmp.path())) {
     EXPECT_EQ(e.path().filename().string().find(".keypose-tmp"), std::string::npos) << e.path();
   }
+}
+
+TEST(Cli, ReportAndFigureOptions) {
+  TempDir tmp;
+  const fs::path out = tmp / "demo";
+  const auto a = run_cli("demo --duration-s 16 --out " + q(out) + " --report-audio link --figures svg");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_TRUE(fs::is_regular_file(out / "report.html"));
+  EXPECT_EQ(test::read_text(out / "song.wav"), test::read_text(out / "input" / "audio.wav"));
+  EXPECT_THAT(test::read_text(out / "report.html"), HasSubstr("\"src\":\"song.wav\""));
+  for (const char* f : {"timeline.svg", "keyposes.svg", "latent_keyposes.svg", "latent_keypose_basis.svg",
+                        "latent_uniform_basis.svg"}) {
+    EXPECT_THAT(test::read_text(out / "figures" / f), HasSubstr("<svg")) << f;
+  }
+  EXPECT_THAT(a.out, HasSubstr("figures  "));
+  // --report none: no page, and the earlier one is gone (it described another run).
+  const auto b = run_cli("demo --duration-s 16 --out " + q(out) + " --report none");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_FALSE(fs::exists(out / "report.html"));
+  EXPECT_FALSE(fs::exists(out / "figures" / "timeline.svg"));
+  EXPECT_THAT(b.out, Not(HasSubstr("report   ")));
+  EXPECT_EQ(run_cli("demo --out " + q(tmp / "x") + " --report pdf").exit_code, 1);
+  EXPECT_EQ(run_cli("demo --out " + q(tmp / "x") + " --figures png").exit_code, 1);
 }
 
 TEST(Cli, BeatsPrintsOneTimePerLine) {

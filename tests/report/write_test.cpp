@@ -57,11 +57,22 @@ TEST(WriteFiles, RefusesAFileInTheWayAndLeavesNothing) {
   EXPECT_EQ(entries, 1u);
 }
 
+TEST(WriteFiles, NamesInSubFoldersAreCreated) {
+  test::TempDir tmp;
+  const fs::path out = tmp / "out";
+  write_files(out.string(), {{"figures/a.svg", "<svg/>"}});
+  EXPECT_EQ(test::read_text(out / "figures" / "a.svg"), "<svg/>");
+  write_files(out.string(), {{"figures/b.svg", "<svg/>"}});  // into the existing folder
+  EXPECT_TRUE(fs::exists(out / "figures" / "a.svg"));
+  EXPECT_TRUE(fs::exists(out / "figures" / "b.svg"));
+}
+
 TEST(WriteFiles, AFailureMidwayLeavesNoOutputFolder) {
   test::TempDir tmp;
   const fs::path out = tmp / "out";
-  // A name that cannot be created inside the staging folder (a sub-folder that does not exist).
-  EXPECT_THROW(write_files(out.string(), {{"ok.txt", "1"}, {"missing/sub.txt", "2"}}), InputError);
+  // A name that cannot be created inside the staging folder (its folder would be a file written
+  // just before).
+  EXPECT_THROW(write_files(out.string(), {{"ok.txt", "1"}, {"ok.txt/sub.txt", "2"}}), InputError);
   EXPECT_FALSE(fs::exists(out));
   std::size_t entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(tmp.path())) ++entries;

@@ -96,6 +96,9 @@ struct AnalyzeFlags {
   double lowpass_hz = 0.0;
   std::string centre;
   std::string heading;
+  std::string report = "html";
+  std::string report_audio = "embed";
+  std::string figures = "none";
 
   void add_to(CLI::App& cmd, bool with_audio) {
     if (with_audio) {
@@ -161,6 +164,24 @@ struct AnalyzeFlags {
     cmd.add_option("--heading", heading,
                    "Heading pair LEFT,RIGHT (points across the hips); default: the reader's, else found "
                    "by name");
+    cmd.add_option("--report", report, "report.html (one self-contained page: plots, tables, player): html | none")
+        ->check(CLI::IsMember({"html", "none"}))
+        ->capture_default_str();
+    cmd.add_option("--report-audio", report_audio,
+                   "The report's song: embed (inside the page) | link (a copy song.<ext> beside it) | none")
+        ->check(CLI::IsMember({"embed", "link", "none"}))
+        ->capture_default_str();
+    cmd.add_option("--figures", figures, "Also write the figures as files into OUT/figures/: none | svg")
+        ->check(CLI::IsMember({"none", "svg"}))
+        ->capture_default_str();
+  }
+
+  keypose::report::OutputOptions outputs() const {
+    keypose::report::OutputOptions o;
+    o.html = report == "html";
+    o.html_options.audio = keypose::report::parse_report_audio(report_audio);
+    o.svg_figures = figures == "svg";
+    return o;
   }
 
   AnalyzeOptions options() const {
@@ -184,6 +205,7 @@ struct AnalyzeFlags {
     o.pause.velocity_window_s = velocity_window_s;
     o.pause.minimum_half_window_s = minimum_half_window_s;
     o.prepare.frozen_min_frames = frozen_min_frames;
+    o.reduce.keep_reconstructions = report == "html";  // the player's side views
     o.read = read.options();
     if (!up_axis.empty()) o.prepare.up_axis = keypose::motion::parse_up_axis(up_axis);
     o.prepare.gap_fill = keypose::motion::parse_gap_fill(gap_fill);
@@ -238,6 +260,13 @@ void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string&
   std::printf("results  %s\n", out_dir.c_str());
 }
 
+// The last line: where to look.
+void print_report_path(const std::string& out_dir, const AnalyzeFlags& flags) {
+  const fs::path dir = fs::absolute(fs::path(out_dir)).lexically_normal();
+  if (flags.figures == "svg") std::printf("figures  %s\n", (dir / "figures").string().c_str());
+  if (flags.report == "html") std::printf("report   %s\n", (dir / "report.html").string().c_str());
+}
+
 AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::Clip& clip) {
   AnalyzeOptions o = flags.options();
   if (!flags.weights_file.empty()) {
@@ -254,8 +283,9 @@ int run_analyze(const std::string& motion_path, const std::string& out_dir, cons
   keypose::motion::Clip clip = keypose::pipeline::load_motion(motion_path, base.read, base.prepare);
   const AnalyzeOptions o = finish_options(flags, clip);
   const auto result = keypose::pipeline::analyze(std::move(clip), o);
-  keypose::report::write_analysis(result, out_dir);
+  keypose::report::write_analysis(result, out_dir, {}, flags.outputs());
   print_summary(result, out_dir);
+  print_report_path(out_dir, flags);
   return kExitOk;
 }
 
@@ -443,7 +473,8 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   const double rate = clip.rate_hz();
   const auto result = keypose::pipeline::analyze(std::move(clip), o);
   keypose::report::write_analysis(result, out_dir,
-                                  {{"truth.json", keypose::demo::truth_to_json(truth, rate)}});
+                                  {{"truth.json", keypose::demo::truth_to_json(truth, rate)}},
+                                  flags.outputs());
   print_summary(result, out_dir);
   std::vector<std::size_t> found;
   for (const auto& k : result.keyposes.keyposes) found.push_back(k.frame);
@@ -451,6 +482,7 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   std::printf("truth    tempo %.1f BPM; %zu true keyposes, %zu found, %zu matched within ±1 frame: "
               "precision %.3f, recall %.3f\n",
               truth.tempo_bpm, s.truth, s.detected, s.matched, s.precision, s.recall);
+  print_report_path(out_dir, flags);
   return kExitOk;
 }
 

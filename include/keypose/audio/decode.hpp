@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -64,5 +65,12 @@ FileInfo probe(const std::string& path);
 /// to a temporary name renamed when complete.
 void write_wav(const std::string& path, std::span<const float> interleaved, int channels,
                double rate_hz);
+
+/// The song re-encoded as a constant-bitrate MP3 in memory (libsndfile with LAME), its rate and
+/// channels kept: for a page that carries the song inside it (report.html). `compression` is
+/// libsndfile's level, 0 (320 kbit/s) … 1 (32 kbit/s). std::nullopt when MP3 cannot hold the
+/// song (more than two channels, a rate MP3 has not) — the caller keeps the original then.
+/// Throws InputError naming the file when it cannot be read.
+std::optional<std::string> encode_mp3(const std::string& path, double compression = 0.5);
 
 }  // namespace keypose::audio

@@ -107,8 +107,9 @@ struct BasisResult {
 struct Options {
   PoseSpace space = PoseSpace::heading;
   std::size_t dim = 3;  ///< the paper's choice; range [1, 3 · markers]
-  /// Keep the per-frame world reconstructions (frames × markers × 3 doubles per basis; off by
-  /// default: the numbers need only the errors).
+  /// Keep the per-frame world reconstructions of the keypose and uniform bases (frames × markers
+  /// × 3 doubles each; the report's player shows them). Off by default: the numbers need only the
+  /// errors. The all-frames basis never keeps them.
   bool keep_reconstructions = false;
   void validate(std::size_t markers) const;
 };

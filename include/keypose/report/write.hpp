@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "keypose/pipeline/analyze.hpp"
+#include "keypose/report/html.hpp"
 
 namespace keypose::report {
 
@@ -25,12 +26,22 @@ std::string beats_txt(const std::vector<double>& beats_s);
 /// A named file to write beside the results (e.g. the demo's truth.json).
 using ExtraFile = std::pair<std::string, std::string>;
 
+/// What write_analysis writes beside the data files.
+struct OutputOptions {
+  bool html = true;          ///< report.html (docs/report.md)
+  HtmlOptions html_options;  ///< its song and display limits
+  bool svg_figures = false;  ///< figures/*.svg (report::figures_svg)
+};
+
 /// Writes every output of an analysis into `out_dir`, all or nothing: files are first written to
 /// a staging folder beside `out_dir`, then moved into place. Returns the list of files written.
-/// Throws InputError when `out_dir` exists and is not a folder or cannot be written.
+/// Our own outputs of an earlier run that this run does not write (a latent file of a basis it
+/// lacks, report.html, figures/*.svg) are removed. Throws InputError when `out_dir` exists and is
+/// not a folder or cannot be written.
 std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& result,
                                         const std::string& out_dir,
-                                        const std::vector<ExtraFile>& extra = {});
+                                        const std::vector<ExtraFile>& extra = {},
+                                        const OutputOptions& options = {});
 
 /// Writes named files into `out_dir` all or nothing (the mechanism of write_analysis).
 std::vector<std::string> write_files(const std::string& out_dir, const std::vector<ExtraFile>& files);
