@@ -25,8 +25,10 @@ demo: configure
 	@cmake --build $(BUILD) -j $(JOBS) --target keypose_cli
 	@$(BUILD)/keypose demo --out $(DEMO_OUT)
 
+# ctest lists skipped tests without their reason: the scripts' "SKIPPED: <why>" lines follow.
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	@grep -h '^SKIPPED:' $(BUILD)/Testing/Temporary/LastTest.log 2>/dev/null | sort -u || true
 
 # The whole test suite under address + undefined-behaviour sanitizers.
 sanitize:
@@ -41,11 +43,14 @@ lint: configure
 	  || { grep -E 'error:|warning:' $(BUILD)/clang-tidy.log; echo "lint: bugprone findings (full log: $(BUILD)/clang-tidy.log)"; exit 1; }
 	@echo "lint: no bugprone findings"
 
-# Google Benchmark programs and the side-by-side scripts (they print their ratios).
+# Google Benchmark programs and the side-by-side scripts (they print their ratios); report_load:
+# time to open the report of a 10-minute, 120 Hz, 60-marker capture, and its player's frame rate.
 bench:
 	@$(MAKE) --no-print-directory build BUILD=build-bench TYPE=Release CMAKE_ARGS="-DKEYPOSE_BUILD_BENCH=ON -DKEYPOSE_BUILD_TESTS=OFF"
 	@build-bench/bench/beat_bench --benchmark_repetitions=3 --benchmark_report_aggregates_only
 	@bench/beats_vs_aubio --keypose build-bench/keypose
+	@bench/report_load --keypose build-bench/keypose --generator build-bench/bench/report_load_data \
+	  --work build-bench/report-load
 
 clean:
 	rm -rf $(BUILD) build-sanitize build-bench

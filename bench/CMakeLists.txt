@@ -6,3 +6,7 @@ target_link_libraries(beat_bench PRIVATE keypose keypose_warnings benchmark::ben
 add_executable(beat_ablation beat_ablation.cpp)
 target_link_libraries(beat_ablation PRIVATE keypose keypose_warnings)
 target_compile_definitions(beat_ablation PRIVATE KEYPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The capture of bench/report_load: a long synthetic dance (C3D) and its song (MP3).
+add_executable(report_load_data report_load_data.cpp)
+target_link_libraries(report_load_data PRIVATE keypose keypose_warnings PkgConfig::SNDFILE)

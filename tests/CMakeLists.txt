@@ -40,3 +40,18 @@ if(KEYPOSE_CHECK_PYTHON)
   set_tests_properties(beat_eval_crosscheck_mir_eval_random beat_eval_crosscheck_mir_eval_shared
                        PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
+
+# The HTML report in real headless Chromium (Debian's, driven by playwright-core; docs/report.md):
+# the built-in example's report and a shared dance's load without a console error, every plot is
+# drawn, the player plays in sync with the song, blind mode hides the labels. Screenshots of each
+# section land in test-artifacts/report/<name>/ of the build folder. Skipped visibly ("SKIPPED:")
+# when Chromium, Node.js or tests/browser/node_modules is missing, or the shared data is absent.
+# The two share one lock: each runs a browser, and the player's timing checks want the cores.
+foreach(report_case demo shared)
+  add_test(NAME report_browser_${report_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_report_test.sh ${report_case}
+                   $<TARGET_FILE:keypose_cli> ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR}/test-artifacts/report/${report_case})
+  set_tests_properties(report_browser_${report_case} PROPERTIES
+                       SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 RESOURCE_LOCK browser)
+endforeach()
