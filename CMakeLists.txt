@@ -61,7 +61,7 @@ target_include_directories(keypose
 target_link_libraries(keypose
   PRIVATE $<BUILD_INTERFACE:keypose_warnings>
           Eigen3::Eigen nlohmann_json::nlohmann_json
-          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F Threads::Threads)
+          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 Threads::Threads)
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 # Nothing reads errno after a math call; without it sqrt and friends vectorise.
 target_compile_options(keypose PRIVATE -fno-math-errno)

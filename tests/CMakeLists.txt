@@ -5,7 +5,7 @@ file(GLOB_RECURSE KEYPOSE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 add_executable(keypose_tests ${KEYPOSE_TEST_SOURCES} support/test_data.cpp)
 target_include_directories(keypose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(keypose_tests PRIVATE keypose keypose_warnings GTest::gtest_main GTest::gmock
-                      Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE)
+                      Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE PkgConfig::SQLITE3)
 target_compile_definitions(keypose_tests PRIVATE
   KEYPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KEYPOSE_CLI_PATH="$<TARGET_FILE:keypose_cli>")
@@ -39,6 +39,14 @@ if(KEYPOSE_CHECK_PYTHON)
                    ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(beat_eval_crosscheck_mir_eval_random beat_eval_crosscheck_mir_eval_shared
                        PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()
+
+# The reference values of the study's statistics (tests/study/stats_test.cpp) against exact
+# 60-digit decimal arithmetic (Python's standard library only) and, when installed, scipy.
+if(KEYPOSE_CHECK_PYTHON)
+  add_test(NAME study_stats_crosscheck
+           COMMAND ${KEYPOSE_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/crosscheck/study_stats_crosscheck.py
+                   check ${CMAKE_CURRENT_SOURCE_DIR}/study/stats_test.cpp)
 endif()
 
 # The HTML report in real headless Chromium (Debian's, driven by playwright-core; docs/report.md):
