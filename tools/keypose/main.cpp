@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -23,6 +24,9 @@
 #include "keypose/pause/weights.hpp"
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/report/write.hpp"
+#include "keypose/study/results.hpp"
+#include "keypose/study/store.hpp"
+#include "keypose/study/study.hpp"
 
 namespace {
 
@@ -518,6 +522,124 @@ int run_convert(const std::string& in, const std::string& out, const ConvertFlag
   return kExitOk;
 }
 
+struct StudyCreateFlags {
+  std::vector<std::string> analyses;
+  keypose::study::CreateOptions options;
+  std::string conditions = "keypose,uniform";
+  std::vector<std::string> tracks;  // ID=FILE
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("ANALYSIS_DIR", analyses, "Folders written by `keypose analyze` (their report.html)")
+        ->required();
+    cmd.add_option("--out", options.out, "STUDY.json to write (dances/ is written beside it)")->required();
+    cmd.add_option("--question", options.question, "The question each trial asks")->capture_default_str();
+    cmd.add_option("--instructions", options.instructions, "Text shown before the first trial");
+    cmd.add_option("--trials", options.trials,
+                   "Trials per participant (0 = every dance once; more = again with sides swapped)")
+        ->capture_default_str();
+    cmd.add_option("--seed", seed, "Randomisation seed (default: random; recorded in STUDY.json)")
+        ->each([this](const std::string&) { seed_given = true; });
+    cmd.add_option("--conditions", conditions, "The two tracks compared, A,B (ids of player tracks)")
+        ->capture_default_str();
+    cmd.add_option("--track", tracks,
+                   "ID=FILE: an extra track from a motion file ({name} = the analysis folder's name)");
+    cmd.add_flag("--force", options.force, "Replace an existing STUDY.json (a new study id)");
+  }
+
+  keypose::study::CreateOptions finish() const {
+    keypose::study::CreateOptions o = options;
+    const std::vector<std::string> c = split_names(conditions);
+    if (c.size() != 2) {
+      throw keypose::OptionError("--conditions: expected two track ids A,B, got \"" + conditions + "\"");
+    }
+    o.conditions = {c[0], c[1]};
+    if (seed_given) o.seed = seed;
+    for (const auto& t : tracks) {
+      const std::size_t eq = t.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == t.size()) {
+        throw keypose::OptionError("--track: expected ID=FILE, got \"" + t + "\"");
+      }
+      o.extra_tracks.emplace_back(t.substr(0, eq), t.substr(eq + 1));
+    }
+    return o;
+  }
+};
+
+int run_study_create(const StudyCreateFlags& flags) {
+  const keypose::study::CreateOptions o = flags.finish();
+  o.validate();
+  const keypose::study::Study s = keypose::study::create_study(flags.analyses, o);
+  std::printf("study    %s: %zu dances, %s vs %s, %zu trials per participant, seed %llu\n",
+              s.path.c_str(), s.dances.size(), s.conditions[0].c_str(), s.conditions[1].c_str(),
+              s.trials_per_participant, static_cast<unsigned long long>(s.randomisation.seed));
+  for (const auto& d : s.dances) std::printf("  %-4s %s\n", d.id.c_str(), d.analysis.c_str());
+  return kExitOk;
+}
+
+struct StudyResultsFlags {
+  std::string db;
+  std::string study;
+  std::string csv;
+  std::string format = "text";
+  std::string condition;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--db", db, "The votes (SQLite, as `keypose study serve` writes them)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    cmd.add_option("--study", study, "STUDY.json: the conditions in its order and the dances' names");
+    cmd.add_option("--condition", condition,
+                   "The condition whose preference is counted (default: the study's first; without "
+                   "--study: keypose if voted on, else the first by name)");
+    cmd.add_option("--csv", csv, "Also write every raw vote to this CSV file");
+    cmd.add_option("--format", format, "text | json")->check(CLI::IsMember({"text", "json"}))->capture_default_str();
+  }
+};
+
+int run_study_results(const StudyResultsFlags& flags) {
+  namespace st = keypose::study;
+  const std::string id = st::Store::study_id_of(flags.db);
+  const st::Store store(flags.db, id, st::OpenMode::existing);
+  const std::vector<st::Vote> votes = store.all_votes();
+  std::vector<std::string> conditions;
+  std::vector<st::DanceLabel> dances;
+  if (!flags.study.empty()) {
+    const st::Study s = st::read_study(flags.study);
+    if (s.id != id) {
+      throw keypose::InputError(flags.db + ": holds the votes of study " + id + ", not of " + flags.study +
+                                " (study " + s.id + ")");
+    }
+    conditions = {s.conditions[0], s.conditions[1]};
+    for (const auto& d : s.dances) dances.push_back({d.id, d.name});
+  } else {
+    for (const auto& v : votes) {
+      for (const std::string& c : {v.condition_a, v.condition_b}) {
+        if (std::find(conditions.begin(), conditions.end(), c) == conditions.end()) conditions.push_back(c);
+      }
+    }
+    std::sort(conditions.begin(), conditions.end(), [](const std::string& a, const std::string& b) {
+      if ((a == "keypose") != (b == "keypose")) return a == "keypose";
+      return a < b;
+    });
+    if (conditions.empty()) conditions = {"keypose", "uniform"};  // no votes yet: an empty table
+  }
+  if (!flags.condition.empty()) {
+    const auto it = std::find(conditions.begin(), conditions.end(), flags.condition);
+    if (it == conditions.end()) {
+      throw keypose::OptionError("--condition: \"" + flags.condition + "\" is not a condition of the study");
+    }
+    std::iter_swap(conditions.begin(), it);
+  }
+  const st::Summary summary = st::summarise(votes, conditions, dances);
+  if (!flags.csv.empty()) keypose::report::write_file(flags.csv, st::votes_csv(votes));
+  const std::string text = flags.format == "json" ? st::results_json(summary) : st::results_text(summary);
+  std::fwrite(text.data(), 1, text.size(), stdout);
+  if (!flags.csv.empty()) std::fprintf(stderr, "votes    %zu written to %s\n", votes.size(), flags.csv.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 static int run(int argc, char** argv) {
@@ -600,6 +722,21 @@ static int run(int argc, char** argv) {
       ->capture_default_str();
   demo_flags.add_to(*demo, false);
 
+  // study
+  auto* study = app.add_subcommand(
+      "study", "The paper's perceptual study for any dances: create it, then summarise its votes");
+  study->require_subcommand(1);
+  auto* study_create = study->add_subcommand(
+      "create", "Build a study (STUDY.json + dances/) from analysed dances: blind A/B trials beside the "
+                "original, sides counterbalanced, order shuffled (seeded, recorded)");
+  StudyCreateFlags study_create_flags;
+  study_create_flags.add_to(*study_create);
+  auto* study_results = study->add_subcommand(
+      "results", "Summarise a study's votes: per dance and in total, the preference with its exact 95 % "
+                 "interval and binomial test, and the side-bias check; --csv exports every vote");
+  StudyResultsFlags study_results_flags;
+  study_results_flags.add_to(*study_results);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -613,6 +750,8 @@ static int run(int argc, char** argv) {
     if (*info) return run_info(info_path, info_flags);
     if (*convert) return run_convert(convert_in, convert_out, convert_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
+    if (*study_create) return run_study_create(study_create_flags);
+    if (*study_results) return run_study_results(study_results_flags);
   } catch (const keypose::OptionError& e) {
     std::fprintf(stderr, "keypose: bad option: %s\n", e.what());
     return kExitUsage;
