@@ -40,7 +40,9 @@ set(KEYPOSE_REPORT_ASSETS
     report_template=${PROJECT_SOURCE_DIR}/assets/report/report.html
     report_css=${PROJECT_SOURCE_DIR}/assets/report/report.css
     player_js=${PROJECT_SOURCE_DIR}/assets/report/player.js
-    report_js=${PROJECT_SOURCE_DIR}/assets/report/report.js)
+    report_js=${PROJECT_SOURCE_DIR}/assets/report/report.js
+    study_html=${PROJECT_SOURCE_DIR}/assets/study/study.html
+    study_js=${PROJECT_SOURCE_DIR}/assets/study/study.js)
 set(KEYPOSE_REPORT_ASSET_FILES ${KEYPOSE_REPORT_ASSETS})
 list(TRANSFORM KEYPOSE_REPORT_ASSET_FILES REPLACE "^[a-z_]+=" "")
 list(JOIN KEYPOSE_REPORT_ASSETS "|" KEYPOSE_REPORT_ASSETS_ARG)
@@ -61,7 +63,7 @@ target_include_directories(keypose
 target_link_libraries(keypose
   PRIVATE $<BUILD_INTERFACE:keypose_warnings>
           Eigen3::Eigen nlohmann_json::nlohmann_json
-          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 Threads::Threads)
+          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 PkgConfig::HTTPLIB Threads::Threads)
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 # Nothing reads errno after a math call; without it sqrt and friends vectorise.
 target_compile_options(keypose PRIVATE -fno-math-errno)

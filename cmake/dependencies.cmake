@@ -7,6 +7,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile>=1.1)      # 1.1 adds MP3
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate>=0.2)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.7.11)  # the study's vote store; 3.7.11: multi-row VALUES
+# `keypose study serve`: cpp-httplib. Debian builds it as a library (libcpp-httplib.so) whose
+# pkg-config file carries the feature macros the header must see (the class layouts depend on them).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
+find_path(HTTPLIB_HEADER_DIR httplib.h HINTS ${HTTPLIB_INCLUDEDIR} REQUIRED)
 if(KEYPOSE_FFT STREQUAL "fftw")
   pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f>=3.3)
 else()

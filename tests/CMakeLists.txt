@@ -5,7 +5,7 @@ file(GLOB_RECURSE KEYPOSE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 add_executable(keypose_tests ${KEYPOSE_TEST_SOURCES} support/test_data.cpp)
 target_include_directories(keypose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(keypose_tests PRIVATE keypose keypose_warnings GTest::gtest_main GTest::gmock
-                      Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE PkgConfig::SQLITE3)
+                      Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE PkgConfig::SQLITE3 PkgConfig::HTTPLIB)
 target_compile_definitions(keypose_tests PRIVATE
   KEYPOSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KEYPOSE_CLI_PATH="$<TARGET_FILE:keypose_cli>")
@@ -63,3 +63,10 @@ foreach(report_case demo shared)
   set_tests_properties(report_browser_${report_case} PROPERTIES
                        SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 RESOURCE_LOCK browser)
 endforeach()
+
+# The study's participant page (`keypose study serve`) in headless Chromium: consent, every trial
+# with the player and the song, a reload that resumes, the end page, a clean SIGTERM, the votes in
+# the database (tests/browser/run_study_test.sh). Skipped visibly like the report's.
+add_test(NAME study_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_study_test.sh $<TARGET_FILE:keypose_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 RESOURCE_LOCK browser)

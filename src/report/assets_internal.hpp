@@ -10,5 +10,7 @@ std::string_view report_template();  ///< assets/report/report.html
 std::string_view report_css();       ///< assets/report/report.css
 std::string_view player_js();        ///< assets/report/player.js
 std::string_view report_js();        ///< assets/report/report.js
+std::string_view study_html();       ///< assets/study/study.html (keypose study serve)
+std::string_view study_js();         ///< assets/study/study.js
 
 }  // namespace keypose::report::detail

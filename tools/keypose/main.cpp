@@ -2,7 +2,9 @@
 // codes: 0 ok, 1 usage (bad arguments or options), 2 bad input, 3 internal error.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -10,6 +12,7 @@
 #include <iostream>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -25,6 +28,7 @@
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/report/write.hpp"
 #include "keypose/study/results.hpp"
+#include "keypose/study/server.hpp"
 #include "keypose/study/store.hpp"
 #include "keypose/study/study.hpp"
 
@@ -640,6 +644,52 @@ int run_study_results(const StudyResultsFlags& flags) {
   return kExitOk;
 }
 
+struct StudyServeFlags {
+  std::string study;
+  std::string db;
+  keypose::study::ServeOptions options;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("STUDY", study, "STUDY.json (written by `keypose study create`)")->required()->check(CLI::ExistingFile);
+    cmd.add_option("--db", db, "The votes (SQLite; created when missing)")->required();
+    cmd.add_option("--host", options.host, "Address to bind (loopback unless told otherwise)")->capture_default_str();
+    cmd.add_option("--port", options.port, "Port (0 = any free port)")->capture_default_str();
+    cmd.add_option("--admin-token", options.admin_token,
+                   "Token of the admin page /admin?token=… (default: random, printed; ≥ 16 characters)");
+  }
+};
+
+std::atomic<bool> g_stop_serving{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void on_stop_signal(int /*signal*/) { g_stop_serving.store(true); }
+
+int run_study_serve(const StudyServeFlags& flags) {
+  namespace st = keypose::study;
+  flags.options.validate();
+  const st::Study s = st::read_study(flags.study);
+  st::Store store(flags.db, s.id);
+  st::Server server(s, store, flags.options);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGPIPE, SIG_IGN);  // a participant's closed connection is an error to handle, not death
+  server.start();
+  const std::string host = flags.options.host.find(':') != std::string::npos ? "[" + flags.options.host + "]"
+                                                                              : flags.options.host;
+  std::printf("study    %s: %zu dances, %zu trials per participant; votes in %s\n", s.path.c_str(),
+              s.dances.size(), s.trials_per_participant, flags.db.c_str());
+  std::printf("serving  http://%s:%d/\n", host.c_str(), server.port());
+  std::printf("admin    http://%s:%d/admin?token=%s\n", host.c_str(), server.port(), server.admin_token().c_str());
+  std::printf("(Ctrl-C or SIGTERM stops; every acknowledged vote is already in the database)\n");
+  std::fflush(stdout);
+  while (!g_stop_serving.load()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  server.stop();
+  const keypose::study::Progress p = store.progress();
+  std::printf("stopped  %lld participants, %lld votes\n", static_cast<long long>(p.participants),
+              static_cast<long long>(p.votes));
+  return kExitOk;
+}
+
 }  // namespace
 
 static int run(int argc, char** argv) {
@@ -724,7 +774,7 @@ static int run(int argc, char** argv) {
 
   // study
   auto* study = app.add_subcommand(
-      "study", "The paper's perceptual study for any dances: create it, then summarise its votes");
+      "study", "The paper's perceptual study for any dances: create it, serve it, summarise its votes");
   study->require_subcommand(1);
   auto* study_create = study->add_subcommand(
       "create", "Build a study (STUDY.json + dances/) from analysed dances: blind A/B trials beside the "
@@ -736,6 +786,11 @@ static int run(int argc, char** argv) {
                  "interval and binomial test, and the side-bias check; --csv exports every vote");
   StudyResultsFlags study_results_flags;
   study_results_flags.add_to(*study_results);
+  auto* study_serve = study->add_subcommand(
+      "serve", "Run the study in the browser: a consent page, then each trial (A | original | B, blind, with "
+               "the music) and a forced choice; votes in SQLite; an admin page shows progress");
+  StudyServeFlags study_serve_flags;
+  study_serve_flags.add_to(*study_serve);
 
   try {
     app.parse(argc, argv);
@@ -752,6 +807,7 @@ static int run(int argc, char** argv) {
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
     if (*study_create) return run_study_create(study_create_flags);
     if (*study_results) return run_study_results(study_results_flags);
+    if (*study_serve) return run_study_serve(study_serve_flags);
   } catch (const keypose::OptionError& e) {
     std::fprintf(stderr, "keypose: bad option: %s\n", e.what());
     return kExitUsage;

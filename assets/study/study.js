@@ -1,0 +1,132 @@
+// The participant's page of `keypose study serve` (docs/study.md, "Serving the study"): consent,
+// then each trial as the paper's Fig. 5 (A | original | B, blind, with music, the report's
+// KeyposePlayer), a forced choice with an optional confidence and comment, until done.
+// Plain ES2020, no modules. The token lives in the URL (?token=) and in an HttpOnly cookie, so a
+// reload resumes where the participant was.
+(function () {
+  'use strict';
+
+  const $ = (id) => document.getElementById(id);
+  const state = { token: null, trial: null, player: null, choice: null, busy: false };
+
+  function show(section) {
+    for (const id of ['study-consent', 'study-trial', 'study-done']) $(id).hidden = id !== section;
+  }
+
+  function error(message) {
+    $('study-error').textContent = message || '';
+  }
+
+  async function api(method, path, body) {
+    const url = state.token ? path + (path.includes('?') ? '&' : '?') + 'token=' + encodeURIComponent(state.token) : path;
+    const init = { method, headers: {}, credentials: 'same-origin' };
+    if (body !== undefined) {
+      init.headers['Content-Type'] = 'application/json';
+      init.body = JSON.stringify(body);
+    }
+    const res = await fetch(url, init);
+    let json = null;
+    try { json = await res.json(); } catch (e) { json = null; }
+    return { status: res.status, json };
+  }
+
+  function rememberToken(token) {
+    state.token = token;
+    const u = new URL(window.location.href);
+    u.searchParams.set('token', token);
+    window.history.replaceState(null, '', u.toString());
+  }
+
+  function setChoice(choice) {
+    state.choice = choice;
+    for (const b of document.querySelectorAll('[data-choice]')) {
+      b.setAttribute('aria-pressed', String(b.dataset.choice === choice));
+    }
+    $('study-submit').disabled = !choice;
+  }
+
+  function showTrial(t) {
+    state.trial = t;
+    if (state.player) { state.player.destroy(); state.player = null; }
+    $('study-progress').textContent = 'Trial ' + (t.index + 1) + ' of ' + t.total;
+    $('study-question').textContent = t.question;
+    const holder = $('study-player');
+    holder.textContent = '';
+    state.player = window.KeyposePlayer.create(holder, t.player, { blind: false, labels: true, seed: 1 });
+    setChoice(null);
+    $('study-confidence').value = '';
+    $('study-comment').value = '';
+    show('study-trial');
+  }
+
+  async function next() {
+    const r = await api('GET', '/api/trial');
+    if (r.status === 403) { show('study-consent'); return; }
+    if (r.status !== 200 || !r.json) { error((r.json && r.json.error) || 'The server did not answer (' + r.status + ').'); return; }
+    error('');
+    if (r.json.done) {
+      if (state.player) { state.player.destroy(); state.player = null; }
+      show('study-done');
+      return;
+    }
+    showTrial(r.json);
+  }
+
+  async function start() {
+    const r = await api('POST', '/api/participants', { consent: true });
+    if (r.status !== 201 || !r.json) { error((r.json && r.json.error) || 'Could not start (' + r.status + ').'); return; }
+    rememberToken(r.json.token);
+    await next();
+  }
+
+  async function submit(ev) {
+    ev.preventDefault();
+    if (!state.trial || !state.choice || state.busy) return;
+    state.busy = true;
+    $('study-submit').disabled = true;
+    const conf = $('study-confidence').value;
+    const comment = $('study-comment').value;
+    try {
+      const r = await api('POST', '/api/vote', {
+        token: state.token, trial: state.trial.index, choice: state.choice,
+        confidence: conf ? Number(conf) : null, comment: comment || null,
+      });
+      if (r.status === 200 || r.status === 409) {
+        // 409: answered before (another tab); the first answer stands, go on.
+        await next();
+      } else {
+        error((r.json && r.json.error) || 'The vote was not recorded (' + r.status + ').');
+        $('study-submit').disabled = false;
+      }
+    } catch (e) {
+      error('The vote was not recorded: ' + e.message + '. Please try again.');
+      $('study-submit').disabled = false;
+    } finally {
+      state.busy = false;
+    }
+  }
+
+  async function init() {
+    const t = new URL(window.location.href).searchParams.get('token');
+    if (t) state.token = t;
+    const s = await api('GET', '/api/study');
+    if (s.json) {
+      $('study-instructions').textContent = s.json.instructions || '';
+    }
+    $('study-start').addEventListener('click', () => { start().catch((e) => error(e.message)); });
+    for (const b of document.querySelectorAll('[data-choice]')) {
+      b.addEventListener('click', () => setChoice(b.dataset.choice));
+    }
+    $('study-form').addEventListener('submit', (ev) => { submit(ev).catch((e) => error(e.message)); });
+    const who = await api('GET', '/api/session');
+    if (who.status === 200 && who.json && who.json.participant) {
+      await next();
+    } else {
+      state.token = null;  // a stale token in the URL: start afresh
+      show('study-consent');
+    }
+  }
+
+  window.keyposeStudy = state;
+  init().catch((e) => error(e.message));
+})();

@@ -1,0 +1,67 @@
+// `keypose study serve`: the perceptual study over HTTP (docs/study.md, "Serving the study").
+//
+//   STUDY.json ─► read_study ─► Study ─┐
+//   votes.sqlite ─► Store ─────────────┴─► Server ─► consent page, trials (the report's player,
+//                                                     blind A | original | B), votes, admin page
+//
+// The server reads every player file and song of the study once, at construction, and serves
+// only those (by dance id: no path from a request ever reaches the file system). A trial's player
+// data has its tracks renamed "A", "original", "B": the condition ids are never sent to a
+// participant. Every vote is committed (Store::record_vote) before the answer is sent.
+//
+// Threads: start() listens on a background thread pool; stop() (or the destructor) closes the
+// socket, lets requests in flight finish and joins. The Store must outlive the Server.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "keypose/study/store.hpp"
+#include "keypose/study/study.hpp"
+
+namespace keypose::study {
+
+/// Options of `keypose study serve`.
+struct ServeOptions {
+  std::string host = "127.0.0.1";  ///< address to bind; loopback unless told otherwise
+  int port = 8080;                 ///< [0, 65535]; 0 = any free port (Server::port() tells which)
+  /// The admin page's token (/admin?token=…). Empty = a random one (32 hex digits), drawn at
+  /// construction; Server::admin_token() tells it. At least 16 characters when given.
+  std::string admin_token;
+  std::size_t max_body_bytes =
+      std::size_t{64} * 1024;  ///< larger request bodies are refused with 413
+  std::size_t threads = 64;    ///< worker threads (each keep-alive connection holds one)
+  /// Throws OptionError naming the option and its allowed range.
+  void validate() const;
+};
+
+class Server {
+ public:
+  /// Loads the study's player files and songs (InputError naming a file that cannot be read or
+  /// is not PlayerData with the original and both conditions). Does not listen yet.
+  Server(const Study& study, Store& store, ServeOptions options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// Binds (InputError naming host and port when it cannot) and serves on background threads.
+  void start();
+  /// Stops listening, waits for requests in flight, joins. Idempotent.
+  void stop();
+  /// The port bound (after start()); the actual one when ServeOptions::port was 0.
+  int port() const noexcept;
+  const std::string& admin_token() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Serves until `*stop` becomes true (polled every 100 ms; set it from a signal handler), then
+/// shuts down gracefully. `on_started` (may be null) is called once listening, with the server.
+void serve(const Study& study, Store& store, const ServeOptions& options,
+           const std::atomic<bool>* stop, void (*on_started)(const Server&) = nullptr);
+
+}  // namespace keypose::study
