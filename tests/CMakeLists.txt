@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB_RECURSE KEYPOSE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(keypose_tests ${KEYPOSE_TEST_SOURCES} support/test_data.cpp)
+add_executable(keypose_tests ${KEYPOSE_TEST_SOURCES} support/test_data.cpp support/raw_motion.cpp
+               support/base64.cpp)
 target_include_directories(keypose_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(keypose_tests PRIVATE keypose keypose_warnings GTest::gtest_main GTest::gmock
                       Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::SNDFILE PkgConfig::SQLITE3 PkgConfig::HTTPLIB)

@@ -15,6 +15,7 @@
 #include <tuple>
 #include <utility>
 
+#include "core/markup_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/reduce/pca.hpp"
 
@@ -82,69 +83,6 @@ std::string num(double v) {
   std::string s;
   append_num(s, v);
   return s;
-}
-
-/// XML text or attribute value: & < > " ' escaped, control characters dropped, bytes that are not
-/// UTF-8 replaced by U+FFFD (the document must stay well-formed whatever a file name holds).
-std::string escape(std::string_view in) {
-  std::string out;
-  out.reserve(in.size());
-  std::size_t i = 0;
-  while (i < in.size()) {
-    const auto c = static_cast<unsigned char>(in[i]);
-    if (c < 0x80) {
-      switch (c) {
-        case '&':
-          out += "&amp;";
-          break;
-        case '<':
-          out += "&lt;";
-          break;
-        case '>':
-          out += "&gt;";
-          break;
-        case '"':
-          out += "&quot;";
-          break;
-        case '\'':
-          out += "&apos;";
-          break;
-        default:
-          if (c >= 0x20 && c != 0x7f)
-            out += static_cast<char>(c);
-          else if (c == '\t' || c == '\n')
-            out += ' ';
-      }
-      ++i;
-      continue;
-    }
-    // A multi-byte UTF-8 sequence: check its length, continuation bytes and range.
-    std::size_t len = 0;
-    std::uint32_t cp = 0;
-    if ((c & 0xE0) == 0xC0)
-      len = 2, cp = c & 0x1Fu;
-    else if ((c & 0xF0) == 0xE0)
-      len = 3, cp = c & 0x0Fu;
-    else if ((c & 0xF8) == 0xF0)
-      len = 4, cp = c & 0x07u;
-    bool ok = len != 0 && i + len <= in.size();
-    for (std::size_t k = 1; ok && k < len; ++k) {
-      const auto cc = static_cast<unsigned char>(in[i + k]);
-      ok = (cc & 0xC0) == 0x80;
-      cp = (cp << 6) | (cc & 0x3Fu);
-    }
-    static constexpr std::uint32_t kMin[5] = {0, 0, 0x80, 0x800, 0x10000};
-    ok = ok && cp >= kMin[len] && cp <= 0x10FFFF && !(cp >= 0xD800 && cp <= 0xDFFF) &&
-         cp != 0xFFFE && cp != 0xFFFF;
-    if (ok) {
-      out.append(in.substr(i, len));
-      i += len;
-    } else {
-      out += "\xEF\xBF\xBD";
-      ++i;
-    }
-  }
-  return out;
 }
 
 /// A short text for a time: "12.36 s".
@@ -228,8 +166,8 @@ class Svg {
     s_ += "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + num(width) +
           "\" height=\"" + num(height) + "\" viewBox=\"0 0 " + num(width) + " " + num(height) +
           "\" font-family=\"sans-serif\" font-size=\"" + num(font_) + "\" fill=\"" + kInk + "\">\n";
-    s_ += "<title>" + escape(title) + "</title>\n";
-    s_ += "<desc>" + escape(desc) + "</desc>\n";
+    s_ += "<title>" + ::keypose::detail::xml_escape(title) + "</title>\n";
+    s_ += "<desc>" + ::keypose::detail::xml_escape(desc) + "</desc>\n";
     s_ += "<rect x=\"0\" y=\"0\" width=\"" + num(width) + "\" height=\"" + num(height) +
           "\" fill=\"#ffffff\"/>\n";
   }
@@ -244,7 +182,7 @@ class Svg {
       s_ += attrs;
     }
     s_ += '>';
-    s_ += escape(content);
+    s_ += ::keypose::detail::xml_escape(content);
     s_ += "</text>\n";
   }
   /// A letter with a subscript, e.g. E_G: "E" + small "G" below the baseline, then `rest`.
@@ -255,12 +193,12 @@ class Svg {
       s_ += ' ';
       s_ += attrs;
     }
-    s_ += '>' + escape(base) + "<tspan font-size=\"" + num(font_ * 0.72) + "\" dy=\"" +
-          num(font_ * 0.28) + "\">" + escape(sub) + "</tspan>";
+    s_ += '>' + ::keypose::detail::xml_escape(base) + "<tspan font-size=\"" + num(font_ * 0.72) +
+          "\" dy=\"" + num(font_ * 0.28) + "\">" + ::keypose::detail::xml_escape(sub) + "</tspan>";
     if (!rest.empty()) {
       // dx, not a leading space: renderers differ on spaces at the start of a tspan.
       s_ += "<tspan dx=\"" + num(font_ * 0.3) + "\" dy=\"" + num(-font_ * 0.28) + "\">" +
-            escape(rest) + "</tspan>";
+            ::keypose::detail::xml_escape(rest) + "</tspan>";
     }
     s_ += "</text>\n";
   }

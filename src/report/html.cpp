@@ -18,6 +18,8 @@
 #include <vector>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/base64_internal.hpp"
+#include "core/markup_internal.hpp"
 #include "keypose/audio/decode.hpp"
 #include "keypose/error.hpp"
 #include "keypose/report/write.hpp"
@@ -30,37 +32,13 @@ using nlohmann::ordered_json;
 
 namespace {
 
-// RFC 4648 base64 of raw bytes.
-std::string base64(std::span<const std::uint8_t> bytes) {
-  static constexpr char kAlphabet[] =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const std::uint32_t v = (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) | bytes[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
-  }
-  if (i < bytes.size()) {
-    const bool two = i + 1 < bytes.size();
-    const std::uint32_t v = (std::uint32_t{bytes[i]} << 16) | (two ? std::uint32_t{bytes[i + 1]} << 8 : 0u);
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += two ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
-  }
-  return out;
-}
-
 // Little-endian bytes of a typed array (the machine is little-endian: checked below).
 template <typename T>
 std::string typed(const char* type, const std::vector<T>& values) {
   static_assert(std::endian::native == std::endian::little, "the report's arrays are little-endian");
-  const auto* p = reinterpret_cast<const std::uint8_t*>(values.data());
-  return std::string("b64:") + type + ":" + base64({p, values.size() * sizeof(T)});
+  const auto* p = reinterpret_cast<const char*>(values.data());
+  return std::string("b64:") + type + ":" +
+         ::keypose::detail::base64_encode(std::string_view(p, values.size() * sizeof(T)));
 }
 
 std::string f32(const std::vector<float>& v) { return typed("f32", v); }
@@ -189,7 +167,7 @@ ordered_json audio_json(const pipeline::AnalyzeResult& r, ReportAudio mode) {
     }
     const std::string bytes = mp3 ? std::move(*mp3) : ::keypose::detail::read_file(r.audio.path);
     src = "data:" + (mp3 ? std::string("audio/mpeg") : audio_mime(r.audio.path)) + ";base64," +
-          base64({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
+          ::keypose::detail::base64_encode(bytes);
     embedded = mp3 ? "MP3 made from the song" : "the song file as it is";
   }
   ordered_json a = {{"src", src}, {"offset_s", r.audio.offset_s}, {"duration_s", r.audio.duration_s}};
@@ -345,20 +323,6 @@ std::string script_safe(const std::string& json) {
   return out;
 }
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 // Fills the template's placeholders, each found once in the template itself (so that nothing
 // inserted — a script, the data — is ever searched for them).
 std::string fill_template(std::string_view page,
@@ -424,7 +388,7 @@ std::string report_html(const pipeline::AnalyzeResult& r, const HtmlOptions& o) 
   const std::string block = "<script type=\"application/json\" id=\"keypose-data\">" +
                             script_safe(data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) +
                             "</script>";
-  const std::string title = html_escape("keypose — " + data["title"].get<std::string>());
+  const std::string title = ::keypose::detail::xml_escape("keypose — " + data["title"].get<std::string>());
   return fill_template(detail::report_template(), {{"{{TITLE}}", title},
                                                    {"/*KEYPOSE_CSS*/", detail::report_css()},
                                                    {"/*KEYPOSE_PLAYER_JS*/", detail::player_js()},

@@ -26,7 +26,7 @@
 #include "keypose/io/motion_file.hpp"
 #include "keypose/motion/clip.hpp"
 #include "keypose/study/study.hpp"
-#include "study/base64_internal.hpp"
+#include "core/base64_internal.hpp"
 #include "study/study_internal.hpp"
 
 namespace keypose::study {
@@ -177,10 +177,10 @@ void check_typed(const Checker& c, const Json& track, const std::string& where, 
   if (s.compare(0, n, prefix) != 0) {
     c.fail(Checker::at(where, key), "expected a \"" + std::string(prefix) + "…\" array");
   }
-  if (s.size() - n != detail::base64_length(bytes)) {
+  if (s.size() - n != ::keypose::detail::base64_length(bytes)) {
     c.fail(Checker::at(where, key),
            "expected " + std::to_string(bytes) +
-               " bytes (base64: " + std::to_string(detail::base64_length(bytes)) +
+               " bytes (base64: " + std::to_string(::keypose::detail::base64_length(bytes)) +
                " characters), found " + std::to_string(s.size() - n) + " characters");
   }
 }
@@ -257,7 +257,7 @@ Song read_song(const Checker& c, const fs::path& dir, const std::string& src) {
     }
     const std::string mime = head.substr(0, head.find(';'));
     std::size_t bad = 0;
-    auto bytes = detail::base64_decode(std::string_view(src).substr(comma + 1), bad);
+    auto bytes = ::keypose::detail::base64_decode(std::string_view(src).substr(comma + 1), bad);
     if (!bytes) {
       c.fail("player.audio.src",
              "character " + std::to_string(comma + 1 + bad) + " of the data: URI is not base64");
@@ -341,7 +341,7 @@ template <typename T>
 std::string typed_array(const char* type, const std::vector<T>& values) {
   const auto* p = reinterpret_cast<const char*>(values.data());
   return std::string("b64:") + type + ":" +
-         detail::base64_encode(std::string_view(p, values.size() * sizeof(T)));
+         ::keypose::detail::base64_encode(std::string_view(p, values.size() * sizeof(T)));
 }
 
 // One player track from world positions (frames × real points × 3, metres), exactly as the report

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "keypose/error.hpp"
+#include "support/raw_motion.hpp"
 #include "support/test_data.hpp"
 
 namespace keypose::io {
@@ -16,6 +17,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using test::distance;
+using test::fact;
+using test::point;
 using test::TempDir;
 using test::write_text;
 
@@ -27,18 +31,6 @@ constexpr double kExactToleranceM = 1e-12;
 constexpr double kReferenceToleranceM = 1e-10;
 /// Bone lengths recomputed from world positions: a few ulps of lengths ≤ 0.5 m.
 constexpr double kBoneLengthToleranceM = 1e-12;
-
-std::array<double, 3> point(const motion::RawMotion& m, std::size_t frame, std::size_t p) {
-  const double* x = m.positions.data() + (frame * m.names.size() + p) * 3;
-  return {x[0], x[1], x[2]};
-}
-
-std::string fact(const motion::RawMotion& m, const std::string& key) {
-  for (const auto& [k, v] : m.facts) {
-    if (k == key) return v;
-  }
-  return "<no fact " + key + ">";
-}
 
 /// `units` are ASF units; the reader returns metres.
 void expect_point_units(const motion::RawMotion& m, std::size_t frame, std::size_t p,
@@ -52,17 +44,7 @@ void expect_point_units(const motion::RawMotion& m, std::size_t frame, std::size
 
 void expect_point_m(const motion::RawMotion& m, std::size_t frame, std::size_t p,
                     std::array<double, 3> metres) {
-  const auto got = point(m, frame, p);
-  for (std::size_t k = 0; k < 3; ++k) {
-    EXPECT_NEAR(got[k], metres[k], kReferenceToleranceM)
-        << m.names[p] << " frame " << frame << " axis " << "xyz"[k];
-  }
-}
-
-double distance(const motion::RawMotion& m, std::size_t frame, std::size_t a, std::size_t b) {
-  const auto pa = point(m, frame, a);
-  const auto pb = point(m, frame, b);
-  return std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]);
+  test::expect_point(m, frame, p, metres, kReferenceToleranceM);
 }
 
 std::string strip_cr(const std::string& s) {

@@ -20,6 +20,7 @@
 #include "keypose/error.hpp"
 #include "keypose/report/write.hpp"
 #include "support/audio_signals.hpp"
+#include "support/base64.hpp"
 #include "support/test_data.hpp"
 
 namespace keypose::report {
@@ -30,39 +31,12 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
 
-// Independent base64 decoder (RFC 4648), for checking what the page holds.
-std::vector<std::uint8_t> unbase64(const std::string& s) {
-  auto value = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-  };
-  std::vector<std::uint8_t> out;
-  unsigned buffer = 0;
-  int bits = 0;
-  for (const char c : s) {
-    if (c == '=') break;
-    const int v = value(c);
-    if (v < 0) ADD_FAILURE() << "not base64: " << c;
-    buffer = (buffer << 6) | static_cast<unsigned>(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<std::uint8_t>((buffer >> bits) & 0xFF));
-    }
-  }
-  return out;
-}
-
 template <typename T>
 std::vector<T> typed(const nlohmann::json& j, const std::string& type) {
   const std::string s = j.get<std::string>();
   const std::string prefix = "b64:" + type + ":";
   EXPECT_THAT(s, StartsWith(prefix));
-  const std::vector<std::uint8_t> bytes = unbase64(s.substr(prefix.size()));
+  const std::string bytes = test::unbase64(s.substr(prefix.size()));
   EXPECT_EQ(bytes.size() % sizeof(T), 0u);
   std::vector<T> out(bytes.size() / sizeof(T));
   std::memcpy(out.data(), bytes.data(), out.size() * sizeof(T));
@@ -209,12 +183,12 @@ TEST_F(ReportHtml, TheSongIsEmbeddedLinkedOrLeftOut) {
   const std::string src = embedded["src"];
   ASSERT_THAT(src, StartsWith("data:audio/mpeg;base64,"));
   EXPECT_EQ(embedded["embedded"], "MP3 made from the song");
-  const std::vector<std::uint8_t> bytes = unbase64(src.substr(std::strlen("data:audio/mpeg;base64,")));
+  const std::string bytes = test::unbase64(src.substr(std::strlen("data:audio/mpeg;base64,")));
   const std::string song = test::read_text(result_->audio.path);
   EXPECT_LT(bytes.size(), song.size() / 4);
   test::TempDir tmp;
   const fs::path mp3 = tmp / "song.mp3";
-  test::write_text(mp3, std::string(bytes.begin(), bytes.end()));
+  test::write_text(mp3, bytes);
   const audio::FileInfo wav_info = audio::probe(result_->audio.path);
   const audio::Signal decoded = audio::read_mono(mp3.string());
   EXPECT_EQ(decoded.rate_hz, wav_info.rate_hz);
@@ -229,8 +203,8 @@ TEST_F(ReportHtml, TheSongIsEmbeddedLinkedOrLeftOut) {
   result_->audio.path = original_path;
   ASSERT_THAT(as_is["src"].get<std::string>(), StartsWith("data:audio/mpeg;base64,"));
   EXPECT_EQ(as_is["embedded"], "the song file as it is");
-  const std::vector<std::uint8_t> same =
-      unbase64(as_is["src"].get<std::string>().substr(std::strlen("data:audio/mpeg;base64,")));
+  const std::string same =
+      test::unbase64(as_is["src"].get<std::string>().substr(std::strlen("data:audio/mpeg;base64,")));
   EXPECT_TRUE(same == bytes);
 
   o.audio = ReportAudio::link;

@@ -17,6 +17,7 @@
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/report/write.hpp"
 #include "keypose/study/study.hpp"
+#include "support/base64.hpp"
 #include "support/test_data.hpp"
 
 namespace keypose::study {
@@ -27,39 +28,12 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-// Independent base64 decoder (RFC 4648).
-std::string unbase64(const std::string& s) {
-  auto value = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-  };
-  std::string out;
-  unsigned buffer = 0;
-  int bits = 0;
-  for (const char c : s) {
-    if (c == '=') break;
-    const int v = value(c);
-    if (v < 0) ADD_FAILURE() << "not base64: " << c;
-    buffer = (buffer << 6) | static_cast<unsigned>(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out += static_cast<char>((buffer >> bits) & 0xFF);
-    }
-  }
-  return out;
-}
-
 template <typename T>
 std::vector<T> typed(const json& j, const std::string& type) {
   const std::string s = j.get<std::string>();
   const std::string prefix = "b64:" + type + ":";
   EXPECT_THAT(s, StartsWith(prefix));
-  const std::string bytes = unbase64(s.substr(prefix.size()));
+  const std::string bytes = test::unbase64(s.substr(prefix.size()));
   std::vector<T> out(bytes.size() / sizeof(T));
   std::memcpy(out.data(), bytes.data(), out.size() * sizeof(T));
   return out;
@@ -224,7 +198,7 @@ TEST_F(StudyCreate, PlayerDataHoldsTheOriginalAndBothConditionsWithTheSongLinked
     if (name == "alpha") {
       const std::string prefix = "data:audio/mpeg;base64,";
       ASSERT_THAT(report_src, StartsWith(prefix));
-      EXPECT_EQ(song, unbase64(report_src.substr(prefix.size())));
+      EXPECT_EQ(song, test::unbase64(report_src.substr(prefix.size())));
     } else {
       EXPECT_EQ(report_src, "song.wav");
       EXPECT_EQ(song, test::read_text(analysis(name) / "song.wav"));

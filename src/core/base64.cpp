@@ -1,8 +1,8 @@
 #include <cstdint>
 
-#include "study/base64_internal.hpp"
+#include "core/base64_internal.hpp"
 
-namespace keypose::study::detail {
+namespace keypose::detail {
 
 namespace {
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -70,4 +70,4 @@ std::optional<std::string> base64_decode(std::string_view text, std::size_t& bad
   return out;
 }
 
-}  // namespace keypose::study::detail
+}  // namespace keypose::detail

@@ -1,5 +1,5 @@
-// RFC 4648 base64 (standard alphabet, '=' padding) for the study's files: the songs a report
-// embeds as data: URIs, the tracks of the player data.
+// RFC 4648 base64 (standard alphabet, '=' padding): the songs a report or a study embeds as
+// data: URIs, the typed arrays of the player data.
 #pragma once
 
 #include <cstddef>
@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-namespace keypose::study::detail {
+namespace keypose::detail {
 
 /// base64 of raw bytes.
 std::string base64_encode(std::string_view bytes);
@@ -19,4 +19,4 @@ std::optional<std::string> base64_decode(std::string_view text, std::size_t& bad
 /// The length of the base64 text of `bytes` bytes, padded.
 constexpr std::size_t base64_length(std::size_t bytes) noexcept { return (bytes + 2) / 3 * 4; }
 
-}  // namespace keypose::study::detail
+}  // namespace keypose::detail
