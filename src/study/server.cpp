@@ -2,28 +2,28 @@
 #include "keypose/study/server.hpp"
 
 #include <httplib.h>
-#include <sys/random.h>
 #include <sys/socket.h>
 
 #include <algorithm>
-#include <array>
-#include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string_view>
-#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
 
+#include "core/markup_internal.hpp"
 #include "keypose/error.hpp"
 #include "report/assets_internal.hpp"
+#include "study/token_internal.hpp"
 
 namespace keypose::study {
 namespace {
@@ -33,26 +33,6 @@ using Json = nlohmann::json;
 constexpr const char* kCookieName = "kp_token";
 constexpr std::size_t kTokenHexDigits = 32;
 constexpr std::size_t kMinAdminTokenCharacters = 16;
-
-std::string random_hex_token() {
-  std::array<unsigned char, 16> bytes{};
-  std::size_t got = 0;
-  while (got < bytes.size()) {
-    const ssize_t r = ::getrandom(bytes.data() + got, bytes.size() - got, 0);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      throw std::system_error(errno, std::generic_category(), "getrandom");
-    }
-    got += static_cast<std::size_t>(r);
-  }
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string token;
-  for (const unsigned char b : bytes) {
-    token += kHex[b >> 4U];
-    token += kHex[b & 15U];
-  }
-  return token;
-}
 
 bool looks_like_token(std::string_view t) {
   if (t.size() != kTokenHexDigits) return false;
@@ -94,32 +74,6 @@ std::string mime_of(const std::string& name) {
   return "application/octet-stream";
 }
 
-std::string html_escape(std::string_view s) {
-  std::string out;
-  for (const char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 // One dance as served: the player data with only what the page needs, and the song's bytes.
 struct DanceMedia {
   // User-provided, so not implicitly noexcept: an empty Json may allocate.
@@ -127,10 +81,19 @@ struct DanceMedia {
   Json base;                           // PlayerData without tracks, order and audio
   std::map<std::string, Json> tracks;  // id → {origin, offsets_mm}
   std::optional<Json> audio;           // {offset_s, duration_s?}; src set per request
+  std::string audio_text;              // audio's JSON text up to the token in its src
   std::string song_name;               // "<dance id>.<ext>" under /media/, empty without a song
   std::string song_bytes;
   std::string song_mime;
 };
+
+// "<dance id>.<ext>": the song's name under /media/.
+std::string song_name_of(const Dance& dance) {
+  const auto dot = dance.song->rfind('.');
+  const auto slash = dance.song->rfind('/');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return dance.id + (has_ext ? dance.song->substr(dot) : std::string());
+}
 
 std::unique_ptr<const DanceMedia> load_dance(const Study& study, const Dance& dance) {
   const std::string path = study_file(study, dance.player);
@@ -167,11 +130,13 @@ std::unique_ptr<const DanceMedia> load_dance(const Study& study, const Dance& da
     if (const auto it = audio->find("offset_s"); it != audio->end()) a["offset_s"] = *it;
     if (const auto it = audio->find("duration_s"); it != audio->end()) a["duration_s"] = *it;
     m.audio = a;
+    m.song_name = song_name_of(dance);
+    m.audio_text = a.dump();  // {…}: "src" goes last, its value open for the token
+    m.audio_text.pop_back();
+    if (m.audio_text.size() > 1) m.audio_text += ',';
+    const std::string name = Json(m.song_name).dump();  // quoted and escaped
+    m.audio_text += "\"src\":\"/media/" + name.substr(1, name.size() - 2) + "?token=";
     const std::string song_path = study_file(study, *dance.song);
-    const auto dot = dance.song->rfind('.');
-    const auto slash = dance.song->rfind('/');
-    const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
-    m.song_name = dance.id + (has_ext ? dance.song->substr(dot) : std::string());
     m.song_bytes = read_whole_file(song_path);
     m.song_mime = mime_of(m.song_name);
   }
@@ -239,14 +204,16 @@ struct Server::Impl {
   std::vector<std::unique_ptr<const DanceMedia>> media;
   std::map<std::string, std::size_t> dance_by_id;
   std::map<std::string, std::size_t> dance_by_song;
+  std::map<std::pair<std::size_t, std::string>, std::string> blind_text;  // (dance, A) → text
   httplib::Server http;
   std::thread thread;
   int bound_port = -1;
   int listen_socket = -1;
+  std::mutex log_mutex;
 
   Impl(const Study& s, Store& st, ServeOptions o) : study(s), store(st), options(std::move(o)) {
     options.validate();
-    if (options.admin_token.empty()) options.admin_token = random_hex_token();
+    if (options.admin_token.empty()) options.admin_token = detail::random_token();
     if (store.study_id() != study.id) {
       throw InputError(store.path().string() + ": holds the votes of study " + store.study_id() +
                        ", not of " + study.path + " (study " + study.id + ")");
@@ -255,6 +222,9 @@ struct Server::Impl {
       media.push_back(load_dance(study, study.dances[i]));
       dance_by_id[study.dances[i].id] = i;
       if (!media.back()->song_name.empty()) dance_by_song[media.back()->song_name] = i;
+      const auto& [first, second] = study.conditions;
+      blind_text[{i, first}] = blind_text_of(*media.back(), first, second);
+      blind_text[{i, second}] = blind_text_of(*media.back(), second, first);
     }
     routes();
   }
@@ -288,29 +258,65 @@ struct Server::Impl {
     return cookie_token(req);
   }
 
-  // The trial's player data, blind: tracks "A", "original", "B", never the condition ids.
-  Json blind_player(const Trial& t, const std::string& token) const {
+  // The trial's player data, blind: tracks "A", "original", "B", never the condition ids. As
+  // JSON text: the tracks are most of a trial's bytes (a megabyte for a few minutes of dance), so
+  // the text is built once per dance and side order (blind_text) and only the song's address,
+  // which carries the participant's token, is spliced in per request.
+  std::string blind_player(const Trial& t, const std::string& token) const {
     const DanceMedia& m = *media[t.dance];
+    std::string text = blind_text.at({t.dance, t.condition_a});
+    text += ",\"audio\":";
+    if (m.audio) {
+      text += m.audio_text;
+      text += token;
+      text += "\"}";
+    } else {
+      text += "null";
+    }
+    text += '}';
+    return text;
+  }
+
+  // The text of blind_player without its audio and its closing brace.
+  std::string blind_text_of(const DanceMedia& m, const std::string& condition_a,
+                            const std::string& condition_b) const {
     Json p = m.base;
-    Json a = m.tracks.at(t.condition_a);
+    Json a = m.tracks.at(condition_a);
     a["id"] = "A";
     a["label"] = "A";
     Json o = m.tracks.at(kOriginalTrack);
     o["id"] = "original";
     o["label"] = "Original";
-    Json b = m.tracks.at(t.condition_b);
+    Json b = m.tracks.at(condition_b);
     b["id"] = "B";
     b["label"] = "B";
     p["tracks"] = Json::array({a, o, b});
     p["order"] = Json::array({"A", "original", "B"});
-    if (m.audio) {
-      Json audio = *m.audio;
-      audio["src"] = "/media/" + m.song_name + "?token=" + token;
-      p["audio"] = audio;
+    std::string text = p.dump();  // never "{}": it has tracks
+    text.pop_back();
+    return text;
+  }
+
+  // One line to the operator, one at a time.
+  void log(const std::string& line) {
+    const std::lock_guard<std::mutex> lock(log_mutex);
+    if (options.log) {
+      options.log(line);
     } else {
-      p["audio"] = nullptr;
+      std::fprintf(stderr, "keypose study serve: %s\n", line.c_str());
     }
-    return p;
+  }
+
+  // A database failure: the whole message (it names the database file) to the log, a short one
+  // to the participant — 503 when the database was busy (retrying later may succeed), else 500.
+  void database_failed(const httplib::Request& req, httplib::Response& res, const StoreError& e,
+                       const std::string& to_participant) {
+    log(req.method + " " + req.path + ": " + e.what());
+    send_json(res, e.busy() ? 503 : 500,
+              Json{{"status", "not_recorded"},
+                   {"error", to_participant + " (" +
+                                 (e.busy() ? "the database was busy" : "a database error") +
+                                 ", described in the server's log)"}});
   }
 
   void routes() {
@@ -353,18 +359,21 @@ struct Server::Impl {
       return httplib::Server::HandlerResponse::Handled;
     }));
     http.set_exception_handler(
-        [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-          std::string what = "internal error";
+        [this](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
           try {
             if (ep) std::rethrow_exception(ep);
+            send_error(res, 500, "internal error");
+          } catch (const StoreError& e) {
+            database_failed(req, res, e, "the study's database failed: nothing was changed");
           } catch (const InputError& e) {
             send_error(res, 400, e.what());
-            return;
           } catch (const std::exception& e) {
-            what = std::string("internal error: ") + e.what();
+            log(req.method + " " + req.path + ": internal error: " + e.what());
+            send_error(res, 500, "internal error (described in the server's log)");
           } catch (...) {
+            log(req.method + " " + req.path + ": internal error");
+            send_error(res, 500, "internal error");
           }
-          send_error(res, 500, what);
         });
 
     // Pages and their scripts (compiled in).
@@ -399,8 +408,8 @@ struct Server::Impl {
           return send_error(res, 400, "consent: expected true");
         }
       }
-      const Participant p = store.add_participant();
-      store.record_consent(p.token);
+      // One transaction: a participant is never stored without the consent that created it.
+      const Participant p = store.add_participant(Consent::given);
       res.set_header("Set-Cookie", std::string(kCookieName) + "=" + p.token +
                                        "; Path=/; HttpOnly; SameSite=Strict; Max-Age=31536000");
       send_json(res, 201, Json{{"token", p.token}, {"total", study.trials_per_participant}});
@@ -425,13 +434,18 @@ struct Server::Impl {
         return send_json(res, 200, Json{{"done", true}, {"total", s->trials.size()}});
       }
       const Trial& t = s->trials[s->next];
-      send_json(res, 200,
-                Json{{"done", false},
-                     {"index", t.index},
-                     {"total", s->trials.size()},
-                     {"answered", std::count(s->answered.begin(), s->answered.end(), true)},
-                     {"question", study.question},
-                     {"player", blind_player(t, token)}});
+      std::string text = Json{
+          {"done", false},
+          {"index", t.index},
+          {"total", s->trials.size()},
+          {"answered", std::count(s->answered.begin(), s->answered.end(), true)},
+          {"question",
+           study.question}}.dump();
+      text.pop_back();
+      text += ",\"player\":" + blind_player(t, token) + '}';
+      res.status = 200;
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(std::move(text), "application/json; charset=utf-8");
     });
 
     http.Post("/api/vote", [this](const httplib::Request& req, httplib::Response& res) {
@@ -495,6 +509,10 @@ struct Server::Impl {
       VoteOutcome outcome{};
       try {
         outcome = store.record_vote(v);  // committed before we answer
+      } catch (const StoreError& e) {
+        return database_failed(req, res, e,
+                               "the vote may not have been stored: please send it again (a vote "
+                               "already stored is not counted twice)");
       } catch (const InputError& e) {
         return send_error(res, 400, std::string("invalid vote: ") + e.what());
       }
@@ -583,7 +601,7 @@ struct Server::Impl {
         "http-equiv=\"refresh\" "
         "content=\"10\"><title>keypose study: progress</title><link rel=\"stylesheet\" "
         "href=\"/static/report.css\"></head><body><main class=\"wrap\"><h1>Study progress</h1>";
-    h += "<p>Study " + html_escape(p["study_id"].get<std::string>()) + ": " +
+    h += "<p>Study " + ::keypose::detail::xml_escape(p["study_id"].get<std::string>()) + ": " +
          std::to_string(p["participants"].get<std::int64_t>()) + " participants, " +
          std::to_string(p["complete"].get<std::int64_t>()) + " complete, " +
          std::to_string(p["votes"].get<std::int64_t>()) + " votes (" +
@@ -591,8 +609,8 @@ struct Server::Impl {
          " trials each). This page refreshes every 10 s.</p>";
     h += "<table><thead><tr><th>dance</th><th>name</th><th>votes</th></tr></thead><tbody>";
     for (const Json& d : p["dances"]) {
-      h += "<tr><td>" + html_escape(d["id"].get<std::string>()) + "</td><td>" +
-           html_escape(d["name"].get<std::string>()) + "</td><td>" +
+      h += "<tr><td>" + ::keypose::detail::xml_escape(d["id"].get<std::string>()) + "</td><td>" +
+           ::keypose::detail::xml_escape(d["name"].get<std::string>()) + "</td><td>" +
            std::to_string(d["votes"].get<std::int64_t>()) + "</td></tr>";
     }
     h += "</tbody></table><table><thead><tr><th>participant</th><th>answered</th><th>arrived "
@@ -601,7 +619,7 @@ struct Server::Impl {
     for (const Json& q : p["by_participant"]) {
       h += "<tr><td>" + std::to_string(q["number"].get<std::int64_t>()) + "</td><td>" +
            std::to_string(q["answered"].get<std::int64_t>()) + "</td><td>" +
-           html_escape(q["created_utc"].get<std::string>()) + "</td></tr>";
+           ::keypose::detail::xml_escape(q["created_utc"].get<std::string>()) + "</td></tr>";
     }
     h += "</tbody></table></main></body></html>\n";
     return h;

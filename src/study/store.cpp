@@ -4,19 +4,17 @@
 #include "keypose/study/store.hpp"
 
 #include <sqlite3.h>
-#include <sys/random.h>
 
 #include <array>
 #include <cassert>
-#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <ctime>
 #include <mutex>
-#include <system_error>
 #include <utility>
 
 #include "keypose/error.hpp"
+#include "study/token_internal.hpp"
 
 namespace keypose::study {
 
@@ -58,29 +56,6 @@ std::string now_utc() {
   std::array<char, 32> buf{};
   const std::size_t n = std::strftime(buf.data(), buf.size(), "%Y-%m-%dT%H:%M:%SZ", &tm);
   return {buf.data(), n};
-}
-
-/// 128 bits from the kernel's generator (getrandom: blocks only before the pool is initialised
-/// at boot), as 32 lowercase hex digits.
-std::string random_token() {
-  std::array<unsigned char, 16> bytes{};
-  std::size_t got = 0;
-  while (got < bytes.size()) {
-    const ssize_t r = ::getrandom(bytes.data() + got, bytes.size() - got, 0);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      throw std::system_error(errno, std::generic_category(), "getrandom");
-    }
-    got += static_cast<std::size_t>(r);
-  }
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string token;
-  token.reserve(2 * bytes.size());
-  for (const unsigned char b : bytes) {
-    token += kHex[b >> 4U];
-    token += kHex[b & 0xFU];
-  }
-  return token;
 }
 
 /// The number of code points of `text` if it is valid UTF-8 without NUL (shortest forms, no
@@ -164,7 +139,8 @@ class Statement {
     if (rc != SQLITE_OK) fail("binding a query parameter");
   }
   [[noreturn]] void fail(const char* what) const {
-    throw InputError(path_.string() + ": " + what + ": " + sqlite3_errmsg(db_));
+    throw StoreError(path_.string() + ": " + what + ": " + sqlite3_errmsg(db_),
+                     sqlite3_extended_errcode(db_));
   }
 
   sqlite3* db_;
@@ -178,7 +154,7 @@ void exec(sqlite3* db, const fs::path& path, const char* sql, const char* what) 
   if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
     std::string text = message != nullptr ? message : sqlite3_errmsg(db);
     sqlite3_free(message);
-    throw InputError(path.string() + ": " + what + ": " + text);
+    throw StoreError(path.string() + ": " + what + ": " + text, sqlite3_extended_errcode(db));
   }
 }
 
@@ -305,6 +281,11 @@ std::string quoted_token(std::string_view token) {
 }
 
 }  // namespace
+
+bool StoreError::busy() const noexcept {
+  const int primary = sqlite_code_ & 0xFF;
+  return primary == SQLITE_BUSY || primary == SQLITE_LOCKED;
+}
 
 const char* to_string(VoteOutcome outcome) noexcept {
   switch (outcome) {
@@ -457,14 +438,15 @@ std::string Store::study_id_of(const fs::path& path) {
 const fs::path& Store::path() const noexcept { return impl_->path; }
 const std::string& Store::study_id() const noexcept { return impl_->study_id; }
 
-Participant Store::add_participant() {
+Participant Store::add_participant(Consent consent) {
   assert(impl_ && "use of a moved-from Store");
   const std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db();
   const fs::path& path = impl_->path;
   Participant p;
-  p.token = random_token();
+  p.token = detail::random_token();
   p.created_utc = now_utc();
+  if (consent == Consent::given) p.consented_utc = p.created_utc;
   Transaction tx(db, path);
   {
     Statement next(db, path, "SELECT COALESCE(MAX(number) + 1, 0) FROM participants");
@@ -472,12 +454,17 @@ Participant Store::add_participant() {
     p.number = next.int64(0);
   }
   Statement insert(db, path,
-                   "INSERT INTO participants(token, number, study_id, created_utc) "
-                   "VALUES (?, ?, ?, ?)");
+                   "INSERT INTO participants(token, number, study_id, created_utc, consented_utc) "
+                   "VALUES (?, ?, ?, ?, ?)");
   insert.bind(1, std::string_view(p.token));
   insert.bind(2, p.number);
   insert.bind(3, std::string_view(impl_->study_id));
   insert.bind(4, std::string_view(p.created_utc));
+  if (p.consented_utc) {
+    insert.bind(5, std::string_view(*p.consented_utc));
+  } else {
+    insert.bind_null(5);
+  }
   insert.step();
   tx.commit();
   return p;

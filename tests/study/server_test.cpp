@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <sqlite3.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -544,6 +545,76 @@ TEST(StudyServer, FiftyConcurrentParticipants) {
   ASSERT_EQ(numbers.size(), static_cast<std::size_t>(kParticipants));
   EXPECT_EQ(*numbers.begin(), 0);
   EXPECT_EQ(*numbers.rbegin(), kParticipants - 1);
+}
+
+// A database that fails under the server (here a trigger refusing inserts, as a full disk or an
+// I/O error would): the vote is answered 500 "not_recorded" with a short message, the whole
+// SQLite message goes to the log, nothing is stored, and the same vote sent again once the
+// database works is recorded — never counted twice.
+TEST(StudyServer, ADatabaseFailureIs500NotRecordedAndTheRetryIsRecorded) {
+  StudyFixture fx;
+  Store store(fx.dir / "votes.sqlite", fx.study.id);
+  std::mutex m;
+  std::vector<std::string> logged;
+  ServeOptions o;
+  o.port = 0;
+  o.log = [&](const std::string& line) {
+    const std::lock_guard<std::mutex> lock(m);
+    logged.push_back(line);
+  };
+  Server server(fx.study, store, o);
+  server.start();
+  httplib::Client c("127.0.0.1", server.port());
+  const std::string token = new_participant(c);
+  trial_of(c, token);
+
+  auto sql = [&](const char* statement) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open((fx.dir / "votes.sqlite").string().c_str(), &db), SQLITE_OK);
+    char* error = nullptr;
+    EXPECT_EQ(sqlite3_exec(db, statement, nullptr, nullptr, &error), SQLITE_OK)
+        << (error != nullptr ? error : "");
+    sqlite3_free(error);
+    sqlite3_close(db);
+  };
+  sql("CREATE TRIGGER fail_votes BEFORE INSERT ON votes "
+      "BEGIN SELECT RAISE(ABORT, 'disk trouble (test)'); END");
+
+  const auto failed = vote(c, token, 0, "A");
+  ASSERT_TRUE(failed);
+  EXPECT_EQ(failed->status, 500) << failed->body;
+  const Json j = json_of(failed);
+  EXPECT_EQ(j.at("status"), "not_recorded");
+  EXPECT_THAT(j.at("error").get<std::string>(), HasSubstr("send it again"));
+  EXPECT_THAT(failed->body, Not(HasSubstr("votes.sqlite")));  // no server paths to participants
+  EXPECT_THAT(failed->body, Not(HasSubstr("disk trouble")));
+  {
+    const std::lock_guard<std::mutex> lock(m);
+    ASSERT_EQ(logged.size(), 1u);
+    EXPECT_THAT(logged[0], HasSubstr("POST /api/vote"));
+    EXPECT_THAT(logged[0], HasSubstr("votes.sqlite"));
+    EXPECT_THAT(logged[0], HasSubstr("disk trouble (test)"));
+  }
+  EXPECT_EQ(store.progress().votes, 0);
+  EXPECT_EQ(trial_of(c, token).at("index"), 0);  // still the first trial
+
+  sql("DROP TRIGGER fail_votes");
+  const auto retried = vote(c, token, 0, "A");
+  ASSERT_TRUE(retried);
+  EXPECT_EQ(retried->status, 200) << retried->body;
+  EXPECT_EQ(json_of(retried).at("status"), "recorded");
+  EXPECT_EQ(store.progress().votes, 1);
+
+  // A failure outside the vote (a new participant) is a 500 too, through the exception handler.
+  sql("CREATE TRIGGER fail_participants BEFORE INSERT ON participants "
+      "BEGIN SELECT RAISE(ABORT, 'disk trouble (test)'); END");
+  const auto refused = c.Post("/api/participants", R"({"consent": true})", "application/json");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 500) << refused->body;
+  EXPECT_EQ(json_of(refused).at("status"), "not_recorded");
+  EXPECT_THAT(refused->body, Not(HasSubstr("disk trouble")));
+  EXPECT_EQ(store.progress().participants, 1);
+  server.stop();
 }
 
 std::atomic<int> g_served_port{-1};

@@ -291,6 +291,13 @@ TEST(Store, Consent) {
   EXPECT_EQ(store.find_participant(p.token)->consented_utc, c.consented_utc);
   EXPECT_THAT(input_error([&] { store.record_consent("nobody"); }),
               AllOf(HasSubstr("votes.sqlite"), HasSubstr("unknown participant"), HasSubstr("nobody")));
+
+  const Participant given = store.add_participant(Consent::given);
+  ASSERT_TRUE(given.consented_utc);
+  EXPECT_EQ(*given.consented_utc, given.created_utc);
+  EXPECT_EQ(given.number, 1);
+  EXPECT_EQ(store.find_participant(given.token)->consented_utc, given.consented_utc);
+  EXPECT_FALSE(store.add_participant().consented_utc);
 }
 
 TEST(Store, MalformedVotesAreClearErrors) {
@@ -355,6 +362,34 @@ TEST(Store, MalformedVotesAreClearErrors) {
 
 // 8 threads share one Store: each adds a participant and records 200 votes, sending every 10th
 // twice. Every vote is recorded exactly once, the numbers are 0 … 7.
+// SQLite failing on a call (a trigger here, as a full disk or an I/O error would) is a
+// StoreError naming the database with SQLite's code; the vote's transaction is rolled back.
+TEST(Store, ADatabaseFailureIsAStoreErrorAndNothingIsStored) {
+  test::TempDir dir;
+  const fs::path path = dir / "votes.sqlite";
+  Store store(path, kStudy);
+  const Participant p = store.add_participant();
+  raw_sql(path,
+          "CREATE TRIGGER no_votes BEFORE INSERT ON votes "
+          "BEGIN SELECT RAISE(ABORT, 'no room (test)'); END");
+  try {
+    store.record_vote(make_vote(p.token, 0));
+    ADD_FAILURE() << "no StoreError";
+  } catch (const StoreError& e) {
+    EXPECT_THAT(e.what(), AllOf(HasSubstr(path.string()), HasSubstr("no room (test)")));
+    EXPECT_EQ(e.sqlite_code(), SQLITE_CONSTRAINT_TRIGGER);
+    EXPECT_FALSE(e.busy());
+  }
+  EXPECT_EQ(store.progress().votes, 0);
+  raw_sql(path, "DROP TRIGGER no_votes");
+  EXPECT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
+
+  EXPECT_TRUE(StoreError("x", SQLITE_BUSY).busy());
+  EXPECT_TRUE(StoreError("x", SQLITE_BUSY_SNAPSHOT).busy());
+  EXPECT_TRUE(StoreError("x", SQLITE_LOCKED_SHAREDCACHE).busy());
+  EXPECT_FALSE(StoreError("x", SQLITE_IOERR_FSYNC).busy());
+}
+
 TEST(Store, ConcurrentThreadsOnOneStore) {
   constexpr int kThreads = 8;
   constexpr int kVotes = 200;

@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -33,6 +34,10 @@ struct ServeOptions {
   std::size_t max_body_bytes =
       std::size_t{64} * 1024;  ///< larger request bodies are refused with 413
   std::size_t threads = 64;    ///< worker threads (each keep-alive connection holds one)
+  /// Where the server reports its own failures (a database error behind a 500 or 503: the full
+  /// message, naming the database; participants get a short one). Empty = standard error. Called
+  /// from worker threads, one call at a time.
+  std::function<void(const std::string&)> log;
   /// Throws OptionError naming the option and its allowed range.
   void validate() const;
 };

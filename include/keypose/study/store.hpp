@@ -12,7 +12,10 @@
 // Store::kBusyTimeoutMs.
 //
 // Errors: InputError naming the database file, for a file that cannot be opened or is not this
-// study's database, for a malformed vote and for an unknown participant token.
+// study's database, for a malformed vote and for an unknown participant token; StoreError (an
+// InputError) when SQLite itself fails on a call (I/O error, full disk, the write lock not had
+// within Store::kBusyTimeoutMs, a corrupt page, a constraint): the call's transaction is rolled
+// back.
 #pragma once
 
 #include <cstdint>
@@ -23,7 +26,25 @@
 #include <string_view>
 #include <vector>
 
+#include "keypose/error.hpp"
+
 namespace keypose::study {
+
+/// SQLite failed on a call: its message, naming the database file, and its extended result
+/// code. The call's transaction was rolled back; when the failure was at COMMIT, the write may
+/// or may not have reached the file (an idempotent retry tells).
+class StoreError : public InputError {
+ public:
+  StoreError(const std::string& message, int sqlite_code)
+      : InputError(message), sqlite_code_(sqlite_code) {}
+  /// SQLite's extended result code (sqlite3_extended_errcode).
+  int sqlite_code() const noexcept { return sqlite_code_; }
+  /// The database was busy or locked by another connection: a later retry may succeed.
+  bool busy() const noexcept;
+
+ private:
+  int sqlite_code_;
+};
 
 /// One participant (a row of `participants`).
 struct Participant {
@@ -74,6 +95,12 @@ enum class OpenMode {
   existing,           ///< the file must already be this study's database
 };
 
+/// Whether a new participant has consented already (the study page asks before it creates one).
+enum class Consent {
+  not_yet,  ///< record_consent() later
+  given,    ///< recorded with the participant
+};
+
 /// "recorded", "duplicate_same_answer" or "conflicting_answer".
 const char* to_string(VoteOutcome outcome) noexcept;
 
@@ -105,8 +132,9 @@ class Store {
 
   /// A new participant of this study: a fresh random token and the next number (0 for the
   /// first), chosen and inserted in one transaction (so concurrent arrivals get distinct,
-  /// consecutive numbers).
-  Participant add_participant();
+  /// consecutive numbers). With Consent::given, the consent is recorded (at the creation time)
+  /// in the same transaction.
+  Participant add_participant(Consent consent = Consent::not_yet);
 
   /// The participant with this token, if any.
   std::optional<Participant> find_participant(std::string_view token) const;
