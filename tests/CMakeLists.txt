@@ -14,6 +14,16 @@ add_dependencies(keypose_tests keypose_cli)
 gtest_discover_tests(keypose_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES ENVIRONMENT "KEYPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
+# The study server under load while it is SIGKILLed and restarted: every acknowledged vote must
+# be in the database (tests/study/kill_load.cpp; its figures are in the test's output).
+add_executable(keypose_study_kill_load study/kill_load.cpp)
+target_link_libraries(keypose_study_kill_load PRIVATE keypose keypose_warnings nlohmann_json::nlohmann_json
+                      PkgConfig::HTTPLIB)
+add_test(NAME study_kill_load
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/run_kill_load.sh $<TARGET_FILE:keypose_cli>
+                 $<TARGET_FILE:keypose_study_kill_load>)
+set_tests_properties(study_kill_load PROPERTIES TIMEOUT 300)
+
 # Independent numpy implementation of the reduction numbers (Table 1), run against the CLI.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
