@@ -76,8 +76,14 @@ foreach(report_case demo shared)
 endforeach()
 
 # The study's participant page (`keypose study serve`) in headless Chromium: consent, every trial
-# with the player and the song, a reload that resumes, the end page, a clean SIGTERM, the votes in
-# the database (tests/browser/run_study_test.sh). Skipped visibly like the report's.
-add_test(NAME study_browser
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_study_test.sh $<TARGET_FILE:keypose_cli> ${PROJECT_SOURCE_DIR})
-set_tests_properties(study_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300 RESOURCE_LOCK browser)
+# with the player and the song, a reload that resumes, the server SIGKILLed and restarted in the
+# middle, the end page, a clean SIGTERM, the votes in the database as the page sent them
+# (tests/browser/run_study_test.sh): a study of two built-in examples, and one of two shared
+# dances. Skipped visibly like the report's.
+foreach(study_case demo shared)
+  add_test(NAME study_browser_${study_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_study_test.sh ${study_case} $<TARGET_FILE:keypose_cli>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(study_browser_${study_case} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300
+                       RESOURCE_LOCK browser)
+endforeach()

@@ -1,12 +1,19 @@
 #!/usr/bin/env bash
-# Builds a study from two built-in examples with the CLI, serves it on a free loopback port, and
-# drives the participant's page in headless Chromium (study.test.mjs); then stops the server with
-# SIGTERM and checks that it exits 0 and that the votes the page gave are in the database.
-# Usage: run_study_test.sh KEYPOSE_BINARY SOURCE_DIR
-# Prints "SKIPPED: <why>" and exits 0 when Node.js, Chromium or playwright-core is missing.
+# A participant's whole study in headless Chromium (study.test.mjs), with the server killed and
+# restarted in the middle: builds a study of two dances with the CLI (4 trials per participant),
+# lets study.test.mjs serve it (`keypose study serve`, SIGKILLed after the second trial and
+# restarted on the same port, then stopped with SIGTERM), and checks the database with
+# `keypose study results`: one participant, every trial answered once, the choices the page made.
+# Usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR
+#   demo    two built-in examples (`keypose demo`, seeds 1 and 9)
+#   shared  two shared dances analysed (`keypose analyze`): dance/DANCE_W_1 and dance/DANCE_C_2
+#           of $KEYPOSE_TEST_DATA, else SOURCE_DIR/../shared/data
+# Prints "SKIPPED: <why>" and exits 0 when Node.js, Chromium or playwright-core is missing, or
+# the shared dances are absent.
 set -euo pipefail
-cli=$1
-src=$2
+mode=$1
+cli=$2
+src=$3
 
 if ! command -v node >/dev/null 2>&1; then
   echo "SKIPPED: no Node.js (scripts/install-deps installs Debian's nodejs)"; exit 0
@@ -15,35 +22,47 @@ why=$(node "$src/tests/browser/study.test.mjs" --why-not)
 if [ -n "$why" ]; then echo "SKIPPED: $why"; exit 0; fi
 
 tmp=$(mktemp -d)
-server=""
-cleanup() {
-  if [ -n "$server" ] && kill -0 "$server" 2>/dev/null; then kill -TERM "$server"; wait "$server" || true; fi
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+trap 'rm -rf "$tmp"' EXIT
+run() { "$@" >"$tmp/cli.log" 2>&1 || { cat "$tmp/cli.log"; echo "FAIL: $*" >&2; exit 1; }; }
 
-"$cli" demo --out "$tmp/a" >"$tmp/cli.log" 2>&1 || { cat "$tmp/cli.log"; exit 1; }
-"$cli" demo --out "$tmp/b" --seed 9 >"$tmp/cli.log" 2>&1 || { cat "$tmp/cli.log"; exit 1; }
-"$cli" study create --out "$tmp/study/STUDY.json" "$tmp/a" "$tmp/b" >"$tmp/cli.log" 2>&1 || { cat "$tmp/cli.log"; exit 1; }
+case "$mode" in
+  demo)
+    run "$cli" demo --out "$tmp/example1"
+    run "$cli" demo --out "$tmp/example9" --seed 9
+    dances=("$tmp/example1" "$tmp/example9")
+    ;;
+  shared)
+    data=${KEYPOSE_TEST_DATA:-$src/../shared/data}
+    for d in DANCE_W_1 DANCE_C_2; do
+      if [ ! -d "$data/dance/$d" ]; then
+        echo "SKIPPED: shared dance $data/dance/$d not found (set KEYPOSE_TEST_DATA or lay out ../shared/data)"
+        exit 0
+      fi
+    done
+    run "$cli" analyze "$data/dance/DANCE_W_1" --out "$tmp/DANCE_W_1"
+    run "$cli" analyze "$data/dance/DANCE_C_2" --out "$tmp/DANCE_C_2"
+    dances=("$tmp/DANCE_W_1" "$tmp/DANCE_C_2")
+    ;;
+  *) echo "usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR" >&2; exit 2 ;;
+esac
+run "$cli" study create --out "$tmp/study/STUDY.json" --trials 4 "${dances[@]}"
 
-"$cli" study serve "$tmp/study/STUDY.json" --db "$tmp/votes.sqlite" --port 0 >"$tmp/serve.log" 2>&1 &
-server=$!
-for _ in $(seq 100); do
-  grep -q '^serving' "$tmp/serve.log" && break
-  kill -0 "$server" 2>/dev/null || { cat "$tmp/serve.log"; echo "FAIL: the server did not start" >&2; exit 1; }
-  sleep 0.1
-done
-url=$(grep -o 'http://127\.0\.0\.1:[0-9]*' "$tmp/serve.log" | head -1)
-[ -n "$url" ] || { cat "$tmp/serve.log"; echo "FAIL: no address printed" >&2; exit 1; }
+node --test-reporter=spec "$src/tests/browser/study.test.mjs" \
+  --cli "$cli" --study "$tmp/study/STUDY.json" --db "$tmp/votes.sqlite" --choices "$tmp/choices.txt"
 
-node --test-reporter=spec "$src/tests/browser/study.test.mjs" "$url"
-
-kill -TERM "$server"
-status=0
-wait "$server" || status=$?
-server=""
-if [ "$status" -ne 0 ]; then cat "$tmp/serve.log"; echo "FAIL: SIGTERM: exit $status, expected 0" >&2; exit 1; fi
-grep -q '^stopped  1 participants, 2 votes' "$tmp/serve.log" || {
-  cat "$tmp/serve.log"; echo "FAIL: expected 1 participant and 2 votes in the database" >&2; exit 1; }
+# The database: one participant, trials 0 … 3 each answered once, with the choices the page made.
 "$cli" study results --db "$tmp/votes.sqlite" --study "$tmp/study/STUDY.json"
-echo "PASS: study page, resume, votes stored, clean SIGTERM"
+"$cli" study results --db "$tmp/votes.sqlite" --study "$tmp/study/STUDY.json" --csv "$tmp/votes.csv" \
+  >/dev/null 2>&1
+stored=$(/usr/bin/env python3 - "$tmp/votes.csv" <<'EOF'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1], newline="")))
+assert len({r["participant"] for r in rows}) == 1, "expected one participant"
+print(" ".join(r["choice"] for r in sorted(rows, key=lambda r: int(r["trial"]))))
+EOF
+)
+sent=$(cat "$tmp/choices.txt")
+if [ "$stored" != "$sent" ]; then
+  echo "FAIL: the database holds the choices '$stored'; the page sent '$sent'" >&2; exit 1
+fi
+echo "PASS: $mode study in the browser, SIGKILL and restart in the middle, resumed; stored choices $stored"
