@@ -26,6 +26,7 @@
 #include "keypose/io/motion_file.hpp"
 #include "keypose/pause/weights.hpp"
 #include "keypose/pipeline/analyze.hpp"
+#include "keypose/pipeline/settings.hpp"
 #include "keypose/report/write.hpp"
 #include "keypose/study/results.hpp"
 #include "keypose/study/server.hpp"
@@ -41,21 +42,6 @@ constexpr int kExitOk = 0;
 constexpr int kExitUsage = 1;
 constexpr int kExitInput = 2;
 constexpr int kExitInternal = 3;
-
-// "a, b,c" → {"a", "b", "c"} (spaces around names dropped).
-std::vector<std::string> split_names(const std::string& list) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= list.size()) {
-    const std::size_t comma = std::min(list.find(',', start), list.size());
-    std::string name = list.substr(start, comma - start);
-    const auto b = name.find_first_not_of(' ');
-    const auto e = name.find_last_not_of(' ');
-    out.push_back(b == std::string::npos ? std::string() : name.substr(b, e - b + 1));
-    start = comma + 1;
-  }
-  return out;
-}
 
 // How a motion file is read: shared by analyze, info and convert.
 struct ReadFlags {
@@ -76,100 +62,82 @@ struct ReadFlags {
   }
 };
 
-// Options shared by `analyze` and `demo`, bound to CLI11 flags.
+// Options shared by `analyze` and `demo`, bound to CLI11 flags. The analysis options live in the
+// library (pipeline::AnalyzeSettings: the same names and defaults for the Python module); the
+// outputs (--report, --report-audio, --figures) are the tool's own.
 struct AnalyzeFlags {
-  std::string audio;
+  keypose::pipeline::AnalyzeSettings s;
   double audio_offset_s = 0.0;
   bool audio_offset_given = false;
-  std::string pose = "heading";
-  std::size_t dim = 3;
-  double window_s = 0.1;
-  double min_bpm = keypose::beat::TrackOptions{}.min_bpm;
-  double max_bpm = keypose::beat::TrackOptions{}.max_bpm;
-  double tempo_hint_bpm = 0.0;
-  bool constant_tempo = false;
-  std::string energy = "speed";
-  double threshold_quantile = 0.5;
-  double threshold_m_s = 0.0;
-  double velocity_window_s = 0.2;
-  double minimum_half_window_s = 0.1;
-  std::string weights_file;
-  std::string weights_preset;
-  double default_weight = 1.0;
-  std::size_t frozen_min_frames = 2;
-  ReadFlags read;
-  std::string up_axis;  // "" = the file's, checked against the data
-  std::string gap_fill = keypose::motion::to_string(keypose::motion::PrepareOptions{}.gap_fill);
-  double max_gap_s = keypose::motion::PrepareOptions{}.max_gap_s;
-  double lowpass_hz = 0.0;
-  std::string centre;
-  std::string heading;
   std::string report = "html";
   std::string report_audio = "embed";
   std::string figures = "none";
 
   void add_to(CLI::App& cmd, bool with_audio) {
     if (with_audio) {
-      read.add_to(cmd);
-      cmd.add_option("--audio", audio, "Song file (WAV, FLAC, OGG, MP3); default: the song in a dance folder");
+      cmd.add_option("--rate-hz", s.rate_hz,
+                     "Frame rate of the motion (Hz): for AMC, which stores none (default 120, CMU's), "
+                     "or to replace a file's wrong rate");
+      cmd.add_option("--asf", s.asf, "AMC: the skeleton file (default: the .asf beside the .amc)");
+      cmd.add_option("--audio", s.audio, "Song file (WAV, FLAC, OGG, MP3); default: the song in a dance folder");
       cmd.add_option("--audio-offset-s", audio_offset_s,
                      "Song time (s) at which motion frame 0 plays; default: from the motion's files")
           ->each([this](const std::string&) { audio_offset_given = true; });
     }
-    cmd.add_option("--pose", pose, "Pose space for PCA: world | relative | heading")
+    cmd.add_option("--pose", s.pose, "Pose space for PCA: world | relative | heading")
         ->check(CLI::IsMember({"world", "relative", "heading"}))
         ->capture_default_str();
-    cmd.add_option("--dim", dim, "Latent dimension d (the paper's choice: 3)")->capture_default_str();
-    cmd.add_option("--window-s", window_s, "A candidate within ± this of a beat makes a keypose (s)")
+    cmd.add_option("--dim", s.dim, "Latent dimension d (the paper's choice: 3)")->capture_default_str();
+    cmd.add_option("--window-s", s.window_s, "A candidate within ± this of a beat makes a keypose (s)")
         ->capture_default_str();
-    cmd.add_option("--min-bpm", min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
-    cmd.add_option("--max-bpm", max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
-    cmd.add_option("--tempo-hint-bpm", tempo_hint_bpm, "Expected tempo (BPM; 0 = none): a prior, not a constraint");
-    cmd.add_flag("--constant-tempo", constant_tempo,
+    cmd.add_option("--min-bpm", s.min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
+    cmd.add_option("--max-bpm", s.max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
+    cmd.add_option("--tempo-hint-bpm", s.tempo_hint_bpm, "Expected tempo (BPM; 0 = none): a prior, not a constraint");
+    cmd.add_flag("--constant-tempo", s.constant_tempo,
                  "One tempo and one phase for the whole song (the paper's literal beat model)");
-    cmd.add_option("--energy", energy,
+    cmd.add_option("--energy", s.energy,
                    "Energy form: speed (Σ w|v|, default) | vector (|Σ w v|, the paper's formula read literally)")
         ->check(CLI::IsMember({"speed", "vector"}))
         ->capture_default_str();
-    cmd.add_option("--threshold-quantile", threshold_quantile,
+    cmd.add_option("--threshold-quantile", s.threshold_quantile,
                    "Pause threshold: this quantile of each energy's own values")
         ->capture_default_str();
-    cmd.add_option("--threshold-m-s", threshold_m_s,
+    cmd.add_option("--threshold-m-s", s.threshold_m_s,
                    "Pause threshold as a fixed speed in m/s (replaces --threshold-quantile)");
-    cmd.add_option("--velocity-window-s", velocity_window_s,
+    cmd.add_option("--velocity-window-s", s.velocity_window_s,
                    "Savitzky-Golay differentiation window (s)")
         ->capture_default_str();
-    cmd.add_option("--minimum-half-window-s", minimum_half_window_s,
+    cmd.add_option("--minimum-half-window-s", s.minimum_half_window_s,
                    "A local minimum is the lowest value within ± this (s)")
         ->capture_default_str();
-    auto* weights = cmd.add_option("--weights", weights_file, "Marker weights file: lines \"name,weight\"")
+    auto* weights = cmd.add_option("--weights", s.weights, "Marker weights file: lines \"name,weight\"")
                         ->check(CLI::ExistingFile);
-    cmd.add_option("--weights-preset", weights_preset,
+    cmd.add_option("--weights-preset", s.weights_preset,
                    "Marker weights by name: uniform | extremities (hands, feet and head ×2)")
         ->check(CLI::IsMember(keypose::pause::weight_presets()))
         ->excludes(weights);
-    cmd.add_option("--default-weight", default_weight, "Weight of markers a --weights file does not list")
+    cmd.add_option("--default-weight", s.default_weight, "Weight of markers a --weights file does not list")
         ->capture_default_str();
-    cmd.add_option("--frozen-min-frames", frozen_min_frames,
+    cmd.add_option("--frozen-min-frames", s.frozen_min_frames,
                    "Runs of at least this many bit-identical frames are frozen capture (0 = off)")
         ->capture_default_str();
-    cmd.add_option("--up-axis", up_axis,
+    cmd.add_option("--up-axis", s.up_axis,
                    "The file's up axis: x | y | z | -x | -y | -z (-z: the file's z points down); "
                    "default: what the file says, unless the data shows otherwise")
         ->check(CLI::IsMember({"x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z"}));
-    cmd.add_option("--gap-fill", gap_fill,
+    cmd.add_option("--gap-fill", s.gap_fill,
                    "Filling of short gaps: none | linear | cubic (shape-preserving, no overshoot)")
         ->check(CLI::IsMember({"none", "linear", "cubic"}))
         ->capture_default_str();
-    cmd.add_option("--max-gap-s", max_gap_s, "Gaps up to this long (s) are filled; longer ones stay gaps")
+    cmd.add_option("--max-gap-s", s.max_gap_s, "Gaps up to this long (s) are filled; longer ones stay gaps")
         ->capture_default_str();
-    cmd.add_option("--lowpass-hz", lowpass_hz,
+    cmd.add_option("--lowpass-hz", s.lowpass_hz,
                    "Zero-phase Butterworth low-pass of the trajectories, -3 dB frequency (Hz; 0 = off)")
         ->capture_default_str();
-    cmd.add_option("--centre", centre,
+    cmd.add_option("--centre", s.centre,
                    "Body centre: the mean of these points, NAME[,NAME…]; default: the reader's, else "
                    "the pelvis found by name, else the centroid");
-    cmd.add_option("--heading", heading,
+    cmd.add_option("--heading", s.heading,
                    "Heading pair LEFT,RIGHT (points across the hips); default: the reader's, else found "
                    "by name");
     cmd.add_option("--report", report, "report.html (one self-contained page: plots, tables, player): html | none")
@@ -192,41 +160,15 @@ struct AnalyzeFlags {
     return o;
   }
 
+  keypose::pipeline::AnalyzeSettings settings() const {
+    keypose::pipeline::AnalyzeSettings out = s;
+    if (audio_offset_given) out.audio_offset_s = audio_offset_s;
+    return out;
+  }
+
   AnalyzeOptions options() const {
-    AnalyzeOptions o;
-    o.audio_path = audio;
-    if (audio_offset_given) o.audio_offset_s = audio_offset_s;
-    o.reduce.space = keypose::reduce::parse_pose_space(pose);
-    o.reduce.dim = dim;
-    o.keypose.window_s = window_s;
-    o.beat.min_bpm = min_bpm;
-    o.beat.max_bpm = max_bpm;
-    o.beat.tempo_hint_bpm = tempo_hint_bpm;
-    if (constant_tempo) o.beat.mode = keypose::beat::TempoMode::constant;
-    o.pause.form = energy == "vector" ? keypose::pause::EnergyForm::vector_sum
-                                      : keypose::pause::EnergyForm::speed_sum;
-    o.pause.threshold_quantile = threshold_quantile;
-    if (threshold_m_s > 0.0) {
-      o.pause.threshold_mode = keypose::pause::ThresholdMode::absolute;
-      o.pause.threshold_m_s = threshold_m_s;
-    }
-    o.pause.velocity_window_s = velocity_window_s;
-    o.pause.minimum_half_window_s = minimum_half_window_s;
-    o.prepare.frozen_min_frames = frozen_min_frames;
+    AnalyzeOptions o = settings().options();
     o.reduce.keep_reconstructions = report == "html";  // the player's side views
-    o.read = read.options();
-    if (!up_axis.empty()) o.prepare.up_axis = keypose::motion::parse_up_axis(up_axis);
-    o.prepare.gap_fill = keypose::motion::parse_gap_fill(gap_fill);
-    o.prepare.max_gap_s = max_gap_s;
-    o.prepare.lowpass_hz = lowpass_hz;
-    if (!centre.empty()) o.prepare.centre_names = split_names(centre);
-    if (!heading.empty()) {
-      o.prepare.heading_names = split_names(heading);
-      if (o.prepare.heading_names.size() != 2) {
-        throw keypose::OptionError("--heading: expected LEFT,RIGHT (two point names), got \"" +
-                                   heading + "\"");
-      }
-    }
     return o;
   }
 };
@@ -276,12 +218,8 @@ void print_report_path(const std::string& out_dir, const AnalyzeFlags& flags) {
 }
 
 AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::Clip& clip) {
-  AnalyzeOptions o = flags.options();
-  if (!flags.weights_file.empty()) {
-    o.pause.weights = keypose::pause::read_weights(flags.weights_file, clip.names(), flags.default_weight);
-  } else if (!flags.weights_preset.empty()) {
-    o.pause.weights = keypose::pause::preset_weights(flags.weights_preset, clip.names());
-  }
+  AnalyzeOptions o = flags.settings().options_for(clip);
+  o.reduce.keep_reconstructions = flags.report == "html";  // the player's side views
   return o;
 }
 
@@ -554,7 +492,7 @@ struct StudyCreateFlags {
 
   keypose::study::CreateOptions finish() const {
     keypose::study::CreateOptions o = options;
-    const std::vector<std::string> c = split_names(conditions);
+    const std::vector<std::string> c = keypose::pipeline::split_names(conditions);
     if (c.size() != 2) {
       throw keypose::OptionError("--conditions: expected two track ids A,B, got \"" + conditions + "\"");
     }

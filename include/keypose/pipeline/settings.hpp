@@ -1,0 +1,64 @@
+// The options of `keypose analyze` as the command line spells them: one field per long option
+// (`--max-gap-s` → `max_gap_s`), with the command line's defaults. The CLI binds its flags to these
+// fields and the Python module (`keypose.analyze(**options)`, docs/python.md) its keyword
+// arguments, so both turn the same words into the same AnalyzeOptions.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "keypose/motion/clip.hpp"
+#include "keypose/pipeline/analyze.hpp"
+
+namespace keypose::pipeline {
+
+struct AnalyzeSettings {
+  // Reading the motion.
+  double rate_hz = io::ReadOptions{}.rate_hz;  ///< --rate-hz: frame rate, Hz; 0 = the file's
+  std::string asf;                             ///< --asf: AMC skeleton; "" = beside the .amc
+  // The song.
+  std::string audio;                     ///< --audio: song file; "" = the one beside the motion
+  std::optional<double> audio_offset_s;  ///< --audio-offset-s: song time of frame 0, s; unset = the files'
+  // Preparation.
+  std::size_t frozen_min_frames = motion::PrepareOptions{}.frozen_min_frames;  ///< --frozen-min-frames
+  std::string up_axis;  ///< --up-axis: x | y | z | -x | -y | -z; "" = the file's, checked against the data
+  std::string gap_fill = motion::to_string(motion::PrepareOptions{}.gap_fill);  ///< --gap-fill
+  double max_gap_s = motion::PrepareOptions{}.max_gap_s;    ///< --max-gap-s, s
+  double lowpass_hz = motion::PrepareOptions{}.lowpass_hz;  ///< --lowpass-hz, Hz; 0 = off
+  std::string centre;   ///< --centre: NAME[,NAME…]; "" = the reader's, else found by name
+  std::string heading;  ///< --heading: LEFT,RIGHT; "" = the reader's, else found by name
+  // Energies and pause candidates.
+  std::string energy = "speed";  ///< --energy: speed | vector
+  double threshold_quantile = pause::Options{}.threshold_quantile;  ///< --threshold-quantile
+  double threshold_m_s = 0.0;  ///< --threshold-m-s, m/s; > 0 replaces the quantile; 0 = unset
+  double velocity_window_s = pause::Options{}.velocity_window_s;          ///< --velocity-window-s
+  double minimum_half_window_s = pause::Options{}.minimum_half_window_s;  ///< --minimum-half-window-s
+  std::string weights;         ///< --weights: marker weights file ("name,weight" lines)
+  std::string weights_preset;  ///< --weights-preset: uniform | extremities
+  double default_weight = 1.0;  ///< --default-weight: of markers the weights file does not list
+  // Beats.
+  double min_bpm = beat::TrackOptions{}.min_bpm;                ///< --min-bpm, BPM
+  double max_bpm = beat::TrackOptions{}.max_bpm;                ///< --max-bpm, BPM
+  double tempo_hint_bpm = beat::TrackOptions{}.tempo_hint_bpm;  ///< --tempo-hint-bpm, BPM; 0 = none
+  bool constant_tempo = false;                                  ///< --constant-tempo
+  // Keyposes and PCA.
+  double window_s = keypose::Options{}.window_s;  ///< --window-s, s
+  std::string pose = reduce::to_string(reduce::Options{}.space);  ///< --pose: world | relative | heading
+  std::size_t dim = reduce::Options{}.dim;  ///< --dim
+
+  /// The library's options (weights excepted: they need the motion's marker names, see
+  /// options_for). Throws OptionError naming the option by its long name (`--energy`) for a word
+  /// outside its set, for --weights with --weights-preset, and for a --heading that is not two
+  /// names; ranges are checked by AnalyzeOptions::validate() and the stages.
+  AnalyzeOptions options() const;
+  /// options() plus the marker weights of `clip` from --weights (read_weights: InputError naming
+  /// the file and line) or --weights-preset (preset_weights).
+  AnalyzeOptions options_for(const motion::Clip& clip) const;
+};
+
+/// "a, b,c" → {"a", "b", "c"}: a comma-separated list of point names, spaces around names dropped.
+std::vector<std::string> split_names(const std::string& list);
+
+}  // namespace keypose::pipeline
