@@ -80,6 +80,52 @@ target_link_libraries(keypose_cli PRIVATE keypose keypose_warnings CLI11::CLI11)
 target_compile_definitions(keypose_cli PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 set_target_properties(keypose_cli PROPERTIES OUTPUT_NAME keypose)
 
+# The Python module `keypose` (python/, docs/python.md): on by default when Python 3 with its
+# headers and pybind11 are found. Debian's /usr/bin/python3 is preferred over another python3 on
+# the PATH: the module is for the interpreter whose NumPy and pytest Debian installs.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(Python3_Development.Module_FOUND AND pybind11_FOUND AND NOT KEYPOSE_SANITIZE)
+  set(KEYPOSE_PYTHON_DEFAULT ON)
+else()
+  set(KEYPOSE_PYTHON_DEFAULT OFF)
+endif()
+option(KEYPOSE_PYTHON "Build the Python module keypose (pybind11)" ${KEYPOSE_PYTHON_DEFAULT})
+# Why the module is not built, for the configure log and the skipped tests ("" when it is).
+set(KEYPOSE_PYTHON_SKIP_REASON "")
+if(KEYPOSE_PYTHON AND KEYPOSE_SANITIZE)
+  # An extension module loads into an interpreter that is not built with ASan; LD_PRELOADing the
+  # runtime into Python reports CPython's own allocations. The sanitizer build covers the library
+  # through the C++ tests; the module is checked by the regular build.
+  set(KEYPOSE_PYTHON_SKIP_REASON "the sanitizer build (KEYPOSE_SANITIZE=ON) does not build the Python module")
+elseif(KEYPOSE_PYTHON)
+  if(NOT Python3_Development.Module_FOUND OR NOT pybind11_FOUND)
+    set(missing)
+    if(NOT Python3_Development.Module_FOUND)
+      list(APPEND missing "the headers of ${Python3_EXECUTABLE} (python3-dev)")
+    endif()
+    if(NOT pybind11_FOUND)
+      list(APPEND missing "pybind11 (pybind11-dev)")
+    endif()
+    list(JOIN missing " and " missing)
+    message(FATAL_ERROR "KEYPOSE_PYTHON=ON, but the Python module cannot be built: ${missing} not "
+                        "found. Run scripts/install-deps, or configure with -DKEYPOSE_PYTHON=OFF.")
+  endif()
+  add_subdirectory(python)
+elseif(KEYPOSE_SANITIZE)
+  set(KEYPOSE_PYTHON_SKIP_REASON "the sanitizer build (KEYPOSE_SANITIZE=ON) does not build the Python module")
+elseif(NOT Python3_Development.Module_FOUND OR NOT pybind11_FOUND)
+  set(KEYPOSE_PYTHON_SKIP_REASON "the Python module is not built: pybind11 or the python3 headers not found (scripts/install-deps installs them)")
+else()
+  set(KEYPOSE_PYTHON_SKIP_REASON "the Python module is not built (configured with -DKEYPOSE_PYTHON=OFF)")
+endif()
+if(KEYPOSE_PYTHON_SKIP_REASON)
+  message(STATUS "keypose: Python module off: ${KEYPOSE_PYTHON_SKIP_REASON}")
+endif()
+
 if(KEYPOSE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

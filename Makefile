@@ -8,7 +8,7 @@ DEMO_OUT  ?= demo-out
 WERROR    ?= OFF
 CMAKE_ARGS ?=
 
-.PHONY: all deps configure build demo test sanitize lint bench clean
+.PHONY: all deps configure build demo test sanitize lint bench clean python-install
 
 all: build
 
@@ -25,6 +25,11 @@ demo: configure
 	@cmake --build $(BUILD) -j $(JOBS) --target keypose_cli
 	@$(BUILD)/keypose demo --out $(DEMO_OUT)
 
+# The Python module into the active virtual environment, else the user site (docs/python.md).
+# Offline: Debian's NumPy, so make the venv with `python3 -m venv --system-site-packages ENV`.
+python-install: configure
+	@JOBS=$(JOBS) scripts/install-python --build $(BUILD)
+
 # ctest lists skipped tests without their reason: the scripts' "SKIPPED: <why>" lines follow.
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -34,12 +39,13 @@ test: build
 sanitize:
 	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
 
-# clang-tidy over the library and the tool; bugprone findings fail (STYLE.md). The other checks
-# of .clang-tidy (readability, modernize, performance) are for editors: `clang-tidy -p build FILE`.
+# clang-tidy over the library, the tool and the Python bindings; bugprone findings fail (STYLE.md).
+# The other checks of .clang-tidy (readability, modernize, performance) are for editors:
+# `clang-tidy -p build FILE`.
 lint: configure
 	@run-clang-tidy -p $(BUILD) -j $(JOBS) -quiet \
 	  -checks='-*,bugprone-*,-bugprone-easily-swappable-parameters' \
-	  '$(CURDIR)/(src|tools)/' > $(BUILD)/clang-tidy.log 2>&1 \
+	  '$(CURDIR)/(src|tools|python)/' > $(BUILD)/clang-tidy.log 2>&1 \
 	  || { grep -E 'error:|warning:' $(BUILD)/clang-tidy.log; echo "lint: bugprone findings (full log: $(BUILD)/clang-tidy.log)"; exit 1; }
 	@echo "lint: no bugprone findings"
 

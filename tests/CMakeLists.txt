@@ -87,3 +87,30 @@ foreach(study_case demo shared)
   set_tests_properties(study_browser_${study_case} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300
                        RESOURCE_LOCK browser)
 endforeach()
+
+# The Python module (tests/python, pytest; docs/python.md) from the build tree: PYTHONPATH is the
+# build's python/ folder and conftest.py refuses any other keypose. Two tests: what runs on the
+# built-in example, and what needs the shared data (skipped visibly when it is absent). When the
+# module is not built (KEYPOSE_PYTHON=OFF, no pybind11, the sanitizer build) both say why and skip.
+if(TARGET keypose_python)
+  foreach(python_case local shared)
+    if(python_case STREQUAL "shared")
+      set(python_marks "shared")
+    else()
+      set(python_marks "not shared")
+    endif()
+    add_test(NAME python_bindings_${python_case}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -m ${python_marks}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python_bindings_${python_case} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${KEYPOSE_PYTHON_BUILD_DIR};KEYPOSE_PYTHON_BUILD_DIR=${KEYPOSE_PYTHON_BUILD_DIR};KEYPOSE_CLI=$<TARGET_FILE:keypose_cli>;KEYPOSE_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1"
+      TIMEOUT 600)
+  endforeach()
+  set_tests_properties(python_bindings_shared PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+else()
+  foreach(python_case local shared)
+    add_test(NAME python_bindings_${python_case}
+             COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED: python_bindings_${python_case}: ${KEYPOSE_PYTHON_SKIP_REASON}")
+    set_tests_properties(python_bindings_${python_case} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+  endforeach()
+endif()
