@@ -154,7 +154,9 @@ def assert_runs_without_the_gil(call, calls=3):
 
 def test_analysis_releases_the_gil(tmp_path):
     from conftest import run_cli
-    run_cli("demo", "--out", tmp_path / "demo", "--duration-s", 240, "--report", "none")
+    # Long enough (10 minutes of dance: ~0.2 s of analysis here) that a machine several times
+    # faster still spends well over 50 ms in each call.
+    run_cli("demo", "--out", tmp_path / "demo", "--duration-s", 600, "--report", "none")
     motion = keypose.read_motion(str(tmp_path / "demo" / "input"))
     assert_runs_without_the_gil(lambda: keypose.analyze(motion))
     assert_runs_without_the_gil(lambda: keypose.read_motion(str(tmp_path / "demo" / "input")))
