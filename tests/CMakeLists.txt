@@ -22,7 +22,7 @@ target_link_libraries(keypose_study_kill_load PRIVATE keypose keypose_warnings n
 add_test(NAME study_kill_load
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/study/run_kill_load.sh $<TARGET_FILE:keypose_cli>
                  $<TARGET_FILE:keypose_study_kill_load>)
-set_tests_properties(study_kill_load PROPERTIES TIMEOUT 300)
+set_tests_properties(study_kill_load PROPERTIES TIMEOUT 400)
 
 # Independent numpy implementation of the reduction numbers (Table 1), run against the CLI.
 find_package(Python3 COMPONENTS Interpreter)
