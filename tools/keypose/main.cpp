@@ -5,17 +5,24 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <thread>
+#include <unistd.h>
 #include <utility>
 #include <vector>
 
+#include "keypose/batch/items.hpp"
+#include "keypose/batch/progress.hpp"
+#include "keypose/batch/run.hpp"
+#include "keypose/batch/summary.hpp"
 #include "keypose/beat/eval_report.hpp"
 #include "keypose/beat/evaluate.hpp"
 #include "keypose/beat/output.hpp"
@@ -628,6 +635,141 @@ int run_study_serve(const StudyServeFlags& flags) {
   return kExitOk;
 }
 
+// Options of `batch`: the analysis and report options are analyze's (AnalyzeFlags).
+struct BatchFlags {
+  std::string input;
+  std::string out;
+  std::size_t jobs = std::max(1U, std::thread::hardware_concurrency());
+  bool force = false;
+  bool quiet = false;
+  bool list = false;
+  bool no_recursive = false;
+  std::string manifest_out;
+  std::size_t item = 0;  // 1-based; 0 = every item
+  std::vector<std::string> merge;
+  AnalyzeFlags analyze;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("INPUT", input,
+                   "A folder (dance folders and motion files with their songs, found by the pairing rule) or a "
+                   "CSV manifest (name,motion,audio[,audio_offset_s,rate_hz,asf]); docs/batch.md");
+    cmd.add_option("--out", out, "Output folder: <name>/ per item, summary.csv, summary.json, corpus.html")
+        ->required();
+    cmd.add_option("--jobs,-j", jobs, "Items analysed at once (threads); default: the number of cores")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd.add_flag("--force", force, "Rerun items finished by an earlier run with the same inputs and options");
+    cmd.add_flag("--quiet,-q", quiet, "No progress on stderr");
+    cmd.add_flag("--list,--dry-run", list,
+                 "Print the items (name, state, motion, song) and what a run would do; run nothing");
+    cmd.add_flag("--no-recursive", no_recursive, "Discovery: do not descend into sub-folders of INPUT");
+    cmd.add_option("--manifest-out", manifest_out,
+                   "Write the items as a manifest (one item per line, for GNU parallel or a Slurm array with "
+                   "--item) and run nothing");
+    cmd.add_option("--item", item,
+                   "Run only item K (1-based, in the order of --list / the manifest) into --out; no summary "
+                   "(gather with --merge)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--merge", merge,
+                   "Merge the item folders of these batch output folders into --out's summary.csv, "
+                   "summary.json and corpus.html; analyse nothing")
+        ->expected(1, -1);
+    analyze.add_to(cmd, true);
+    cmd.footer(
+        "Exit code: 0 every item ok; 2 some item failed (each is in the summary with its error); 1 usage.\n"
+        "Examples:\n"
+        "  keypose batch data/dance --out runs/all --jobs 2\n"
+        "  keypose batch data/dance --out runs/all --manifest-out items.csv\n"
+        "  parallel keypose batch items.csv --out runs/all --item {} --quiet ::: $(seq 1 40)\n"
+        "  sbatch --array=1-40 --wrap 'keypose batch items.csv --out runs/all --item $SLURM_ARRAY_TASK_ID'\n"
+        "  keypose batch --merge runs/all --out runs/all");
+  }
+};
+
+void print_batch_end(const std::vector<keypose::batch::ItemRecord>& records, const std::string& out_dir,
+                     bool with_summary) {
+  const keypose::batch::Corpus c = keypose::batch::aggregate(records);
+  std::printf("batch    %zu items: %zu ok (%zu finished earlier), %zu failed\n", c.items, c.ok, c.resumed, c.failed);
+  for (const auto& r : records) {
+    if (r.status != "ok") std::printf("failed   %s: %s\n", r.name.c_str(), r.error.c_str());
+  }
+  const fs::path dir = fs::absolute(fs::path(out_dir)).lexically_normal();
+  if (with_summary) {
+    std::printf("summary  %s\n", (dir / "summary.csv").string().c_str());
+    std::printf("summary  %s\n", (dir / "summary.json").string().c_str());
+    std::printf("corpus   %s\n", (dir / "corpus.html").string().c_str());
+  } else {
+    std::printf("results  %s (gather: keypose batch --merge %s --out %s)\n", dir.string().c_str(),
+                dir.string().c_str(), dir.string().c_str());
+  }
+}
+
+int run_batch(const BatchFlags& f) {
+  namespace kb = keypose::batch;
+  if (!f.merge.empty()) {
+    if (!f.input.empty()) throw keypose::OptionError("--merge: give the folders to merge, not an INPUT");
+    const auto records = kb::collect(f.merge);
+    kb::write_summary(records, f.out);
+    print_batch_end(records, f.out, true);
+    return std::all_of(records.begin(), records.end(), [](const kb::ItemRecord& r) { return r.status == "ok"; })
+               ? kExitOk
+               : kExitInput;
+  }
+  if (f.input.empty()) throw keypose::OptionError("INPUT: a folder or a manifest is needed (or --merge DIR…)");
+  std::error_code ec;
+  std::vector<kb::Item> items;
+  if (fs::is_directory(f.input, ec)) {
+    kb::DiscoverOptions d;
+    d.exclude.push_back(f.out);
+    d.recursive = !f.no_recursive;
+    items = kb::discover(f.input, d);
+  } else {
+    items = kb::read_manifest(f.input);
+  }
+  if (!f.manifest_out.empty()) {
+    keypose::report::write_file(f.manifest_out, kb::manifest_csv(items));
+    std::printf("manifest %s: %zu items (run one with --item K, K = 1..%zu)\n", f.manifest_out.c_str(), items.size(),
+                items.size());
+    return kExitOk;
+  }
+  kb::RunOptions o;
+  o.out_dir = f.out;
+  o.jobs = f.jobs;
+  o.force = f.force;
+  o.settings = f.analyze.settings();
+  o.outputs = f.analyze.outputs();
+  if (f.item != 0) {
+    if (f.item > items.size()) {
+      throw keypose::OptionError("--item: " + std::to_string(f.item) + " is outside 1.." + std::to_string(items.size()));
+    }
+    items = {items[f.item - 1]};
+  }
+  if (f.list) {
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const kb::Item& it = items[i];
+      const kb::ItemState st = kb::item_state(it, o);
+      const bool skip = !f.force && st == kb::ItemState::finished;
+      std::printf("%zu\t%s\t%s\t%s\t%s\t%s\n", f.item != 0 ? f.item : i + 1, it.name.c_str(), kb::to_string(st),
+                  skip ? "skip" : "run", it.motion.c_str(), it.audio.empty() ? "-" : it.audio.c_str());
+    }
+    return kExitOk;
+  }
+  if (items.empty()) throw keypose::InputError(f.input + ": no items found (docs/batch.md: discovery rules)");
+  std::optional<kb::Progress> progress;  // none with --quiet
+  if (!f.quiet) {
+    progress.emplace(stderr, ::isatty(::fileno(stderr)) != 0, items.size());
+    o.on_item = [&progress](const kb::ItemRecord& r) { progress->item_done(r); };
+  }
+  const auto records = kb::run(items, o);
+  if (progress) progress->finish();
+  const bool whole = f.item == 0;
+  if (whole) kb::write_summary(records, f.out);
+  print_batch_end(records, f.out, whole);
+  return std::all_of(records.begin(), records.end(), [](const kb::ItemRecord& r) { return r.status == "ok"; })
+             ? kExitOk
+             : kExitInput;
+}
+
 }  // namespace
 
 static int run(int argc, char** argv) {
@@ -646,6 +788,13 @@ static int run(int argc, char** argv) {
       ->required();
   analyze->add_option("--out", out_dir, "Output folder (created; files replaced all or nothing)")->required();
   analyze_flags.add_to(*analyze, true);
+
+  // batch
+  auto* batch = app.add_subcommand(
+      "batch", "Analyse many dances: each into OUT/<name>/ in parallel, resumable, failures isolated; then "
+               "OUT/summary.csv, summary.json and corpus.html (Table 1 over the corpus)");
+  BatchFlags batch_flags;
+  batch_flags.add_to(*batch);
 
   // beats
   auto* beats = app.add_subcommand(
@@ -739,6 +888,7 @@ static int run(int argc, char** argv) {
 
   try {
     if (*analyze) return run_analyze(motion_path, out_dir, analyze_flags);
+    if (*batch) return run_batch(batch_flags);
     if (*beats) return run_beats(beats_flags);
     if (*info) return run_info(info_path, info_flags);
     if (*convert) return run_convert(convert_in, convert_out, convert_flags);

@@ -1,0 +1,546 @@
+// keypose::batch: discovery and pairing, the manifest, the run (failure isolation, resume, force,
+// staging left by a killed run, jobs), merge, and the aggregation against hand-computed values.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "keypose/batch/items.hpp"
+#include "keypose/batch/progress.hpp"
+#include "keypose/batch/run.hpp"
+#include "keypose/batch/summary.hpp"
+#include "keypose/demo/synth.hpp"
+#include "keypose/error.hpp"
+#include "support/test_data.hpp"
+
+namespace keypose::batch {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::testing::Not;
+using test::TempDir;
+
+// Writes a file, making its folders.
+void write_text(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  test::write_text(path, text);
+}
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Sums of a handful of doubles: exact to a few ulps.
+constexpr double kSumTol = 1e-12;
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no InputError)";
+}
+
+std::map<std::string, Item> by_name(const std::vector<Item>& items) {
+  std::map<std::string, Item> m;
+  for (const auto& it : items) m[it.name] = it;
+  return m;
+}
+
+// --------------------------------------------------------------------------------------------
+// Discovery
+
+TEST(BatchDiscover, PairsSongsByStemAndSkipsWhatIsNotInput) {
+  TempDir tmp;
+  const fs::path in = tmp / "in";
+  write_text(in / "DANCE_1" / "skeletons.json", "{}");
+  write_text(in / "DANCE_1" / "inner.csv", "x");  // inside a dance folder: not an item
+  write_text(in / "x.c3d", "");
+  write_text(in / "x.mp3", "");
+  write_text(in / "x.wav", "");  // .wav is preferred to .mp3
+  write_text(in / "y.BVH", "");
+  write_text(in / "y.MP3", "");  // extensions match whatever their case
+  write_text(in / "sub" / "x.c3d", "");  // collides with x.c3d
+  write_text(in / "sub" / "z.trc", "");  // no song
+  write_text(in / "sub" / "deeper" / "w.amc", "");
+  write_text(in / "sub" / "deeper" / "w.flac", "");
+  write_text(in / "notes.txt", "");
+  write_text(in / ".hidden" / "q.c3d", "");
+  write_text(in / "prev" / "result.json", "{}");  // an analysis's output
+  write_text(in / "prev" / "energy.csv", "");
+  write_text(in / "out" / "k.csv", "");  // the batch's own output folder
+  fs::create_directory_symlink(in / "sub", in / "link");  // not followed
+
+  DiscoverOptions o;
+  o.exclude.push_back((in / "out").string());
+  const auto items = discover(in.string(), o);
+  std::vector<std::string> names;
+  for (const auto& it : items) names.push_back(it.name);
+  // The exact set and order (sorted by name): names collide → relative path; unique ones keep the stem.
+  EXPECT_EQ(names, (std::vector<std::string>{"DANCE_1", "sub__x.c3d", "w", "x.c3d", "y", "z"}));
+  const auto m = by_name(items);
+  EXPECT_EQ(m.at("DANCE_1").motion, (in / "DANCE_1").string());
+  EXPECT_EQ(m.at("DANCE_1").audio, "");
+  EXPECT_EQ(m.at("x.c3d").audio, (in / "x.wav").string());
+  EXPECT_EQ(m.at("sub__x.c3d").audio, "");
+  EXPECT_EQ(m.at("y").audio, (in / "y.MP3").string());
+  EXPECT_EQ(m.at("z").audio, "");
+  EXPECT_EQ(m.at("w").audio, (in / "sub" / "deeper" / "w.flac").string());
+
+  DiscoverOptions flat = o;
+  flat.recursive = false;
+  std::vector<std::string> top;
+  for (const auto& it : discover(in.string(), flat)) top.push_back(it.name);
+  EXPECT_EQ(top, (std::vector<std::string>{"DANCE_1", "x", "y"}));
+}
+
+TEST(BatchDiscover, StillCollidingNamesGetANumberInPathOrder) {
+  TempDir tmp;
+  const fs::path in = tmp / "in";
+  write_text(in / "a__b" / "x.c3d", "");  // both become a__b__x.c3d
+  write_text(in / "a" / "b" / "x.c3d", "");
+  const auto items = discover(in.string());
+  ASSERT_EQ(items.size(), 2U);
+  EXPECT_EQ(items[0].name, "a__b__x.c3d");
+  EXPECT_EQ(items[0].motion, (in / "a" / "b" / "x.c3d").string());  // "a/b/x.c3d" < "a__b/x.c3d"
+  EXPECT_EQ(items[1].name, "a__b__x.c3d~2");
+  EXPECT_EQ(items[1].motion, (in / "a__b" / "x.c3d").string());
+}
+
+TEST(BatchDiscover, AFolderThatIsADanceFolderIsOneItem) {
+  TempDir tmp;
+  write_text(tmp / "D" / "skeletons.json", "{}");
+  const auto items = discover((tmp / "D").string());
+  ASSERT_EQ(items.size(), 1U);
+  EXPECT_EQ(items[0].name, "D");
+}
+
+TEST(BatchDiscover, NotAFolderIsAnInputError) {
+  TempDir tmp;
+  EXPECT_THAT(error_of([&] { discover((tmp / "nope").string()); }), HasSubstr("nope: not a folder"));
+}
+
+// --------------------------------------------------------------------------------------------
+// Manifest
+
+TEST(BatchManifest, ReadsColumnsInAnyOrderQuotesCommentsAndRelativePaths) {
+  TempDir tmp;
+  const fs::path m = tmp / "m" / "items.csv";
+  write_text(m,
+             "# a comment\n"
+             "motion,name,audio,audio_offset_s,rate_hz,asf\n"
+             "\n"
+             "a/walk.c3d,walk,a/walk.wav,1.5,,\n"
+             "\"/abs/with,comma.bvh\",\"q\"\"x\",,,120,\n"
+             "  b/DANCE_2 , ,,,,\n"
+             "c/run.amc,run,/s.mp3,,60,c/run.asf\r\n");
+  // "q\"x" is not a valid name: the line is reported.
+  EXPECT_THAT(error_of([&] { read_manifest(m.string()); }), HasSubstr(m.string() + ":5: item name 'q\"x'"));
+  write_text(m,
+             "# a comment\n"
+             "motion,name,audio,audio_offset_s,rate_hz,asf\n"
+             "\n"
+             "a/walk.c3d,walk,a/walk.wav,1.5,,\n"
+             "\"/abs/with,comma.bvh\",\"q.x\",,,120,\n"
+             "  b/DANCE_2 , ,,,,\n"
+             "c/run.amc,run,/s.mp3,,60,c/run.asf\r\n");
+  const auto items = read_manifest(m.string());
+  ASSERT_EQ(items.size(), 4U);
+  const fs::path base = tmp / "m";
+  EXPECT_EQ(items[0].name, "walk");
+  EXPECT_EQ(items[0].motion, (base / "a/walk.c3d").string());
+  EXPECT_EQ(items[0].audio, (base / "a/walk.wav").string());
+  ASSERT_TRUE(items[0].audio_offset_s.has_value());
+  EXPECT_EQ(*items[0].audio_offset_s, 1.5);
+  EXPECT_FALSE(items[0].rate_hz.has_value());
+  EXPECT_EQ(items[0].origin, m.string() + ":4");
+  EXPECT_EQ(items[1].motion, "/abs/with,comma.bvh");
+  EXPECT_EQ(items[1].name, "q.x");
+  EXPECT_EQ(*items[1].rate_hz, 120.0);
+  EXPECT_EQ(items[2].name, "DANCE_2");  // empty name: the motion's folder name
+  EXPECT_EQ(items[2].motion, (base / "b/DANCE_2").string());
+  EXPECT_EQ(items[3].asf, (base / "c/run.asf").string());
+  EXPECT_EQ(items[3].audio, "/s.mp3");
+
+  // manifest_csv → read_manifest: the same items.
+  const fs::path again = tmp / "again.csv";
+  write_text(again, manifest_csv(items));
+  const auto back = read_manifest(again.string());
+  ASSERT_EQ(back.size(), items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    EXPECT_EQ(back[i].name, items[i].name);
+    EXPECT_EQ(back[i].motion, items[i].motion);
+    EXPECT_EQ(back[i].audio, items[i].audio);
+    EXPECT_EQ(back[i].audio_offset_s, items[i].audio_offset_s);
+    EXPECT_EQ(back[i].rate_hz, items[i].rate_hz);
+    EXPECT_EQ(back[i].asf, items[i].asf);
+  }
+}
+
+TEST(BatchManifest, EveryErrorNamesTheFileAndLine) {
+  TempDir tmp;
+  const fs::path m = tmp / "bad.csv";
+  const std::string f = m.string();
+  const auto err = [&](const std::string& text) {
+    write_text(m, text);
+    return error_of([&] { read_manifest(f); });
+  };
+  EXPECT_THAT(err("name,motion,tempo\n"), HasSubstr(f + ":1: unknown column 'tempo'"));
+  EXPECT_THAT(err("# c\nname,motion,name\n"), HasSubstr(f + ":2: column 'name' given twice"));
+  EXPECT_THAT(err("name,audio\n"), HasSubstr(f + ":1: the header has no 'motion' column"));
+  EXPECT_THAT(err("name,motion\na,x.c3d\nb,y.c3d,extra\n"), HasSubstr(f + ":3: expected 2 fields"));
+  EXPECT_THAT(err("name,motion,rate_hz\na,x.c3d,12x\n"),
+              HasSubstr(f + ":2: column 'rate_hz': expected a number, found '12x'"));
+  EXPECT_THAT(err("name,motion,audio_offset_s\na,x.c3d,nan\n"), HasSubstr(f + ":2: column 'audio_offset_s'"));
+  EXPECT_THAT(err("name,motion\na,x.c3d\n\n# gap\na,y.c3d\n"),
+              HasSubstr(f + ":5: item name 'a' already used on line 2"));
+  EXPECT_THAT(err("name,motion\na b,x.c3d\n"), HasSubstr(f + ":2: item name 'a b'"));
+  EXPECT_THAT(err("name,motion\n.a,x.c3d\n"), HasSubstr(f + ":2: item name '.a' starts with '.'"));
+  EXPECT_THAT(err("name,motion\nsummary.csv,x.c3d\n"), HasSubstr(f + ":2: item name 'summary.csv'"));
+  EXPECT_THAT(err("name,motion\na,\n"), HasSubstr(f + ":2: the motion field is empty"));
+  EXPECT_THAT(err("name,motion\na,\"x.c3d\n"), HasSubstr(f + ":2: a quoted field is not closed"));
+  EXPECT_THAT(err("# only a comment\n"), HasSubstr(f + ": empty manifest"));
+  EXPECT_THAT(error_of([&] { read_manifest((tmp / "missing.csv").string()); }), HasSubstr("missing.csv: no such file"));
+}
+
+// --------------------------------------------------------------------------------------------
+// Statistics, by hand
+
+TEST(BatchStats, KnownSampleAgainstHandComputedValues) {
+  // {4, 1, 3, 2, NaN}: n = 4, mean 2.5, sample variance (2.25 + .25 + .25 + 2.25) / 3 = 5/3,
+  // type-7 quartiles at h = 0.75, 1.5, 2.25 of the sorted 1 2 3 4: 1.75, 2.5, 3.25.
+  const Stats s = stats({4.0, 1.0, 3.0, 2.0, kNaN});
+  EXPECT_EQ(s.n, 4U);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_NEAR(s.std, std::sqrt(5.0 / 3.0), kSumTol);
+  EXPECT_DOUBLE_EQ(s.q1, 1.75);
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+  EXPECT_DOUBLE_EQ(s.q3, 3.25);
+  EXPECT_EQ(s.min, 1.0);
+  EXPECT_EQ(s.max, 4.0);
+  const Stats one = stats({7.0});
+  EXPECT_EQ(one.median, 7.0);
+  EXPECT_TRUE(std::isnan(one.std));
+  EXPECT_TRUE(std::isnan(stats({}).mean));
+}
+
+TEST(BatchStats, HistogramBinsAlignOnTheWidth) {
+  const auto bins = histogram({101.0, 104.9, 105.0, 119.0, kNaN, 120.0}, 5.0);
+  ASSERT_EQ(bins.size(), 5U);  // [100,105) [105,110) [110,115) [115,120) [120,125)
+  EXPECT_EQ(bins[0].lo, 100.0);
+  EXPECT_EQ(bins[0].count, 2U);
+  EXPECT_EQ(bins[1].count, 1U);
+  EXPECT_EQ(bins[2].count, 0U);
+  EXPECT_EQ(bins[3].count, 1U);
+  EXPECT_EQ(bins[4].lo, 120.0);
+  EXPECT_EQ(bins[4].count, 1U);
+  EXPECT_TRUE(histogram({kNaN}, 5.0).empty());
+  EXPECT_THROW(histogram({1.0}, 0.0), OptionError);
+}
+
+ItemRecord record(const std::string& name, double rho1, double dk, double du, double tempo) {
+  ItemRecord r;
+  r.name = name;
+  r.status = "ok";
+  for (std::size_t d = 0; d < 5; ++d) {
+    r.rho_keypose[d] = rho1 + 0.01 * static_cast<double>(d);
+    r.rho_uniform[d] = rho1 - 0.1 + 0.01 * static_cast<double>(d);
+  }
+  r.error_keypose_m = dk;
+  r.error_uniform_m = du;
+  r.error_ratio = (du - dk) / dk;
+  r.tempo_bpm = tempo;
+  return r;
+}
+
+TEST(BatchAggregate, Table1OverRecordsMatchesHandComputedValues) {
+  std::vector<ItemRecord> rs = {record("a", 0.5, 10.0, 12.0, 100.0), record("b", 0.7, 20.0, 30.0, 120.0),
+                                record("c", 0.6, 8.0, 6.0, 98.0)};
+  ItemRecord fewer = record("d", 0.0, 1.0, 1.0, 130.0);  // no bases: counts for tempo only
+  for (auto& v : fewer.rho_keypose) v = kNaN;
+  for (auto& v : fewer.rho_uniform) v = kNaN;
+  fewer.error_keypose_m = fewer.error_uniform_m = fewer.error_ratio = kNaN;
+  rs.push_back(fewer);
+  ItemRecord bad;
+  bad.name = "e";
+  bad.status = "failed";
+  bad.error = "e.c3d: broken";
+  rs.push_back(bad);
+
+  const Corpus c = aggregate(rs);
+  EXPECT_EQ(c.items, 5U);
+  EXPECT_EQ(c.ok, 4U);
+  EXPECT_EQ(c.failed, 1U);
+  EXPECT_EQ(c.with_bases, 3U);
+  // ρ_keypose(1) = {0.5, 0.7, 0.6}: mean 0.6, std 0.1, median 0.6, Q1 0.55, Q3 0.65.
+  EXPECT_NEAR(c.rho_keypose[0].mean, 0.6, kSumTol);
+  EXPECT_NEAR(c.rho_keypose[0].std, 0.1, kSumTol);
+  EXPECT_NEAR(c.rho_keypose[0].q1, 0.55, kSumTol);
+  EXPECT_NEAR(c.rho_keypose[0].q3, 0.65, kSumTol);
+  EXPECT_NEAR(c.rho_keypose[4].mean, 0.64, kSumTol);
+  EXPECT_NEAR(c.rho_uniform[0].mean, 0.5, kSumTol);
+  // Ratios: 0.2, 0.5, −0.25: mean 0.15, sorted −0.25 0.2 0.5 → median 0.2, Q1 −0.025, Q3 0.35.
+  EXPECT_NEAR(c.error_ratio.mean, 0.15, kSumTol);
+  EXPECT_NEAR(c.error_ratio.median, 0.2, kSumTol);
+  EXPECT_NEAR(c.error_ratio.q1, -0.025, kSumTol);
+  EXPECT_NEAR(c.error_ratio.q3, 0.35, kSumTol);
+  EXPECT_NEAR(c.error_ratio.std, std::sqrt((0.0025 + 0.1225 + 0.16) / 2.0), kSumTol);
+  EXPECT_EQ(c.keypose_better, 2U);
+  EXPECT_EQ(c.tempo_bpm.n, 4U);
+  EXPECT_NEAR(c.tempo_bpm.median, 110.0, kSumTol);
+  ASSERT_EQ(c.tempo_histogram.size(), 8U);  // [95,100) … [130,135)
+  EXPECT_EQ(c.tempo_histogram.front().lo, 95.0);
+  EXPECT_EQ(c.tempo_histogram.front().count, 1U);
+
+  const auto j = nlohmann::json::parse(summary_json(rs));
+  EXPECT_EQ(j["counts"]["failed"], 1);
+  EXPECT_EQ(j["failures"][0]["name"], "e");
+  EXPECT_NEAR(j["corpus"]["error_ratio"]["mean"].get<double>(), 0.15, kSumTol);
+  EXPECT_TRUE(j["items"][3]["rho_keypose"][0].is_null());
+  const std::string html = corpus_html(rs, "t <&>");
+  EXPECT_THAT(html, HasSubstr("t &lt;&amp;&gt;"));
+  EXPECT_THAT(html, HasSubstr("60.0 % ± 10.0 %"));
+  EXPECT_THAT(html, HasSubstr("id=\"tempo-histogram\""));
+  EXPECT_THAT(html, HasSubstr("e.c3d: broken"));
+  // Self-contained: nothing loaded from elsewhere (the SVG namespace URI is a name, not a link).
+  for (const char* link : {"src=", "href=", "<link", "<script", "@import", "url("}) {
+    EXPECT_THAT(html, Not(HasSubstr(link))) << link;
+  }
+  EXPECT_THAT(html, HasSubstr("<tr class=\"failed\"><td class=\"l\">e</td><td class=\"l\">failed</td><td>–</td>"));
+}
+
+TEST(BatchProgress, PlainLinesAndTheTerminalLine) {
+  char* buf = nullptr;
+  std::size_t len = 0;
+  std::FILE* mem = open_memstream(&buf, &len);
+  ASSERT_NE(mem, nullptr);
+  {
+    Progress p(mem, false, 3);
+    ItemRecord ok;
+    ok.name = "a";
+    ok.status = "ok";
+    ok.wall_s = 2.0;
+    p.item_done(ok);
+    ItemRecord bad;
+    bad.name = "b";
+    bad.status = "failed";
+    bad.error = "b.c3d: byte 12: bad header";
+    p.item_done(bad);
+    p.finish();
+    const auto later = Progress::Clock::now() + std::chrono::seconds(100);
+    EXPECT_THAT(p.line(later), HasSubstr("2/3  1 failed"));
+    EXPECT_GT(p.eta_s(later), 0.0);
+  }
+  std::fclose(mem);
+  const std::string out(buf, len);
+  std::free(buf);
+  EXPECT_EQ(out, "[1/3] ok a (2.0 s)\n[2/3] failed b: b.c3d: byte 12: bad header\n");
+  EXPECT_EQ(clock_text(65), "1:05");
+  EXPECT_EQ(clock_text(3723), "1:02:03");
+}
+
+// --------------------------------------------------------------------------------------------
+// Runs on a corpus of demo dances and one broken file
+
+constexpr double kDemoDurationS = 20.0;
+
+class BatchRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    const fs::path in = corpus();
+    for (int k = 0; k < 3; ++k) {
+      demo::DemoOptions o;
+      o.duration_s = kDemoDurationS;
+      o.seed = 100 + static_cast<std::uint64_t>(k);
+      o.tempo_bpm = 100.0 + 12.0 * k;
+      demo::write_demo_dance((in / ("demo" + std::to_string(k))).string(), o);
+    }
+    write_text(in / "broken.c3d", "this is not a C3D file at all, not even 512 bytes");
+    write_text(in / "broken.wav", "nor a song");
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static fs::path corpus() { return dir_->path() / "corpus"; }
+  static RunOptions options(const fs::path& out, std::size_t jobs) {
+    RunOptions o;
+    o.out_dir = out.string();
+    o.jobs = jobs;
+    o.outputs.html = false;  // the numbers are what is compared
+    return o;
+  }
+  // summary.csv without the columns that depend on the run (resumed, wall_s).
+  static std::string stable_csv(std::vector<ItemRecord> rs) {
+    for (auto& r : rs) {
+      r.resumed = false;
+      r.wall_s = 0.0;
+    }
+    return summary_csv(rs);
+  }
+  static TempDir* dir_;
+};
+TempDir* BatchRun::dir_ = nullptr;
+
+TEST_F(BatchRun, BrokenFileFailsTheOthersSucceedThenResumeForceAndChangedOptions) {
+  TempDir tmp;
+  const fs::path out = tmp / "out";
+  const auto items = discover(corpus().string());
+  ASSERT_EQ(items.size(), 4U);
+  std::vector<std::string> seen;
+  RunOptions o = options(out, 2);
+  o.on_item = [&](const ItemRecord& r) { seen.push_back(r.name); };
+  const auto rs = run(items, o);
+  ASSERT_EQ(rs.size(), 4U);
+  EXPECT_EQ(seen.size(), 4U);
+  EXPECT_EQ(rs[0].name, "broken");
+  EXPECT_EQ(rs[0].status, "failed");
+  EXPECT_EQ(rs[0].error_kind, "input");
+  EXPECT_THAT(rs[0].error, HasSubstr("broken.c3d"));
+  for (std::size_t i = 1; i < 4; ++i) {
+    EXPECT_EQ(rs[i].name, "demo" + std::to_string(i - 1));
+    EXPECT_EQ(rs[i].status, "ok") << rs[i].error;
+    EXPECT_FALSE(rs[i].resumed);
+    EXPECT_GT(rs[i].keyposes, 1U);
+    EXPECT_NEAR(rs[i].duration_s, kDemoDurationS, 0.5);
+    EXPECT_TRUE(fs::exists(out / rs[i].name / "result.json"));
+    // The record's numbers are result.json's.
+    const auto j = nlohmann::json::parse(test::read_text(out / rs[i].name / "result.json"));
+    EXPECT_EQ(rs[i].keyposes, j["keyposes"].size());
+    EXPECT_EQ(rs[i].rho_keypose[2], j["pca"]["keypose"]["contribution"][2].get<double>());
+    EXPECT_EQ(rs[i].error_uniform_m, j["pca"]["uniform"]["error_total_m"].get<double>());
+    const double dk = j["pca"]["keypose"]["error_total_m"].get<double>();
+    EXPECT_EQ(rs[i].error_ratio, (rs[i].error_uniform_m - dk) / dk);
+    EXPECT_EQ(rs[i].tempo_bpm, j["tempo_bpm"].get<double>());
+  }
+  EXPECT_TRUE(fs::exists(out / "broken" / "item.json"));
+  EXPECT_FALSE(fs::exists(out / "broken" / "result.json"));
+  EXPECT_TRUE(fs::is_empty(out / ".keypose-batch")) << "staging is cleaned up";
+  EXPECT_EQ(item_state(items[1], o), ItemState::finished);
+  EXPECT_EQ(item_state(items[0], o), ItemState::failed);
+
+  // Rerun: the finished items are skipped, the failed one is retried.
+  const auto again = run(items, o);
+  EXPECT_FALSE(again[0].resumed);
+  for (std::size_t i = 1; i < 4; ++i) EXPECT_TRUE(again[i].resumed) << again[i].name;
+  EXPECT_EQ(stable_csv(again), stable_csv(rs));
+
+  // --force reruns everything.
+  RunOptions forced = o;
+  forced.force = true;
+  for (const auto& r : run(items, forced)) EXPECT_FALSE(r.resumed) << r.name;
+
+  // A changed option reruns: the items are "changed", not "finished".
+  RunOptions changed = o;
+  changed.settings.dim = 2;
+  EXPECT_EQ(item_state(items[1], changed), ItemState::changed);
+  const auto rerun = run(items, changed);
+  for (std::size_t i = 1; i < 4; ++i) {
+    EXPECT_FALSE(rerun[i].resumed);
+    EXPECT_EQ(rerun[i].dim, 2U);
+  }
+
+  // A changed input file (its size or time) reruns too.
+  const fs::path config = fs::path(items[1].motion) / "config.json";
+  fs::last_write_time(config, fs::last_write_time(config) + std::chrono::seconds(5));
+  EXPECT_EQ(item_state(items[1], changed), ItemState::changed);
+  EXPECT_EQ(item_state(items[2], changed), ItemState::finished);
+}
+
+TEST_F(BatchRun, KilledRunLeavesNoHalfOutputAndItsStagingIsRemoved) {
+  TempDir tmp;
+  const fs::path out = tmp / "out";
+  const auto items = discover(corpus().string());
+  const Item& demo0 = items[1];
+  char host[256] = {};
+  ASSERT_EQ(::gethostname(host, sizeof host - 1), 0);
+  // What a run killed while writing demo0 leaves: its staging folder, half full; no out/demo0.
+  // A pid above the kernel's maximum is no live process.
+  const fs::path left = out / ".keypose-batch" / ("demo0@new@" + std::string(host) + "@2147483646@0");
+  write_text(left / "energy.csv", "time_s,energy");
+  // Another host's staging (a shared filesystem) is never touched.
+  const fs::path other = out / ".keypose-batch" / "demo1@new@other-host@1@0";
+  write_text(other / "energy.csv", "x");
+  // A folder without its record is not finished (written by hand, or by something else).
+  write_text(out / "demo1" / "result.json", "{}");
+  RunOptions o = options(out, 1);
+  EXPECT_EQ(item_state(demo0, o), ItemState::missing);
+  EXPECT_EQ(item_state(items[2], o), ItemState::missing);
+  const auto rs = run({demo0, items[2]}, o);
+  EXPECT_EQ(rs[0].status, "ok");
+  EXPECT_FALSE(rs[0].resumed);
+  EXPECT_FALSE(rs[1].resumed);
+  EXPECT_FALSE(fs::exists(left));
+  EXPECT_TRUE(fs::exists(other));
+  EXPECT_TRUE(fs::exists(out / "demo1" / "item.json"));
+  EXPECT_NE(test::read_text(out / "demo1" / "result.json"), "{}");
+}
+
+TEST_F(BatchRun, TwoJobsGiveTheSameResultsAsOne) {
+  TempDir tmp;
+  const auto items = discover(corpus().string());
+  const auto one = run(items, options(tmp / "one", 1));
+  const auto two = run(items, options(tmp / "two", 2));
+  EXPECT_EQ(stable_csv(one), stable_csv(two));
+  for (const auto& r : one) {
+    if (r.status != "ok") continue;
+    EXPECT_EQ(test::read_text(tmp / "one" / r.name / "keyposes.csv"), test::read_text(tmp / "two" / r.name / "keyposes.csv"));
+  }
+}
+
+TEST_F(BatchRun, MergeOfSplitRunsEqualsOneRun) {
+  TempDir tmp;
+  const auto items = discover(corpus().string());
+  const auto whole = run(items, options(tmp / "whole", 2));
+  // Split: items 1 and 3 into A, 2 and 4 into B (as two array tasks with --item would).
+  run({items[0], items[2]}, options(tmp / "A", 1));
+  run({items[1], items[3]}, options(tmp / "B", 1));
+  const auto merged = collect({(tmp / "A").string(), (tmp / "B").string()});
+  EXPECT_EQ(stable_csv(merged), stable_csv(whole));
+  write_summary(merged, (tmp / "M").string());
+  for (const char* f : {"summary.csv", "summary.json", "corpus.html"}) EXPECT_TRUE(fs::exists(tmp / "M" / f)) << f;
+  // A name in two of the folders is an error naming both.
+  run({items[1]}, options(tmp / "C", 1));
+  EXPECT_THAT(error_of([&] { collect({(tmp / "A").string(), (tmp / "B").string(), (tmp / "C").string()}); }),
+              HasSubstr("is also in"));
+}
+
+// --------------------------------------------------------------------------------------------
+// Real dances
+
+TEST(BatchShared, EverySharedDanceAnalysesWithTwoJobs) {
+  KEYPOSE_REQUIRE_SHARED(dances, "dance");
+  TempDir tmp;
+  const auto items = discover(dances.string());
+  ASSERT_GE(items.size(), 1U);
+  RunOptions o;
+  o.out_dir = (tmp / "out").string();
+  o.jobs = 2;
+  o.outputs.html = false;
+  const auto rs = run(items, o);
+  for (const auto& r : rs) {
+    EXPECT_EQ(r.status, "ok") << r.name << ": " << r.error;
+    EXPECT_THAT(r.audio, HasSubstr("audio.mp3"));
+    // Ballroom: cha-cha, rumba and waltz are between 60 and 200 BPM whatever the metrical level.
+    EXPECT_GE(r.tempo_bpm, 60.0);
+    EXPECT_LE(r.tempo_bpm, 200.0);
+    EXPECT_GT(r.keyposes, 1U);
+    EXPECT_TRUE(std::isfinite(r.error_ratio));
+  }
+  const Corpus c = aggregate(rs);
+  EXPECT_EQ(c.with_bases, rs.size());
+  write_summary(rs, o.out_dir);
+  const auto j = nlohmann::json::parse(test::read_text(tmp / "out" / "summary.json"));
+  EXPECT_EQ(j["items"].size(), rs.size());
+}
+
+}  // namespace
+}  // namespace keypose::batch
