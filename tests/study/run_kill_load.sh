@@ -3,8 +3,9 @@
 # of two built-in example dances of 16 s each (4 trials per participant; short, so that the
 # sanitizer build spends its time on votes, not on megabytes of player data), then runs
 # keypose_study_kill_load: 60 concurrent participants on loopback, the server SIGKILLed and
-# restarted 5 times, every acknowledged vote checked in the database. Usage: run_kill_load.sh KEYPOSE KILL_LOAD [ARGS…]
-# (ARGS are passed on, e.g. --participants 200 --kills 20).
+# restarted 5 times, every acknowledged vote checked in the database.
+# Usage: run_kill_load.sh KEYPOSE KILL_LOAD [ARGS…] (ARGS are passed on, e.g. --participants 200
+# --kills 20).
 set -euo pipefail
 cli=$1
 load=$2
