@@ -14,6 +14,10 @@ option(KEYPOSE_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(KEYPOSE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(KEYPOSE_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 option(KEYPOSE_SANITIZE "Build with address + undefined-behaviour sanitizers" OFF)
+# libFuzzer targets of every reader (fuzz/, docs/fuzzing.md): clang only; the library is built
+# with fuzzer-no-link + ASan + UBSan coverage, so configure a build folder of its own
+# (scripts/fuzz uses build-fuzz).
+option(KEYPOSE_FUZZ "Build the libFuzzer targets (clang; instruments the whole library)" OFF)
 set(KEYPOSE_FFT "fftw" CACHE STRING "FFT backend (fftw)")
 set_property(CACHE KEYPOSE_FFT PROPERTY STRINGS fftw)
 
@@ -27,6 +31,21 @@ if(KEYPOSE_SANITIZE)
   target_compile_options(keypose_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(keypose_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(KEYPOSE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "KEYPOSE_FUZZ=ON needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz does)")
+  endif()
+  if(KEYPOSE_SANITIZE)
+    message(FATAL_ERROR "KEYPOSE_FUZZ=ON already builds with address + undefined-behaviour "
+                        "sanitizers: leave KEYPOSE_SANITIZE off")
+  endif()
+  # Every target of this folder, the library included: coverage for the fuzzer, and sanitizers
+  # that abort on the first report (a report is a crash to the fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # Assertions for programmer errors stay on in every build (STYLE.md, Errors).
@@ -88,7 +107,8 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
 endif()
 find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
 find_package(pybind11 2.6 CONFIG QUIET)
-if(Python3_Development.Module_FOUND AND pybind11_FOUND AND NOT KEYPOSE_SANITIZE)
+if(Python3_Development.Module_FOUND AND pybind11_FOUND AND NOT KEYPOSE_SANITIZE
+   AND NOT KEYPOSE_FUZZ)
   set(KEYPOSE_PYTHON_DEFAULT ON)
 else()
   set(KEYPOSE_PYTHON_DEFAULT OFF)
@@ -132,6 +152,9 @@ if(KEYPOSE_BUILD_TESTS)
 endif()
 if(KEYPOSE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(KEYPOSE_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Installation: `find_package(keypose)` in other projects.

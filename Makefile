@@ -8,7 +8,7 @@ DEMO_OUT  ?= demo-out
 WERROR    ?= OFF
 CMAKE_ARGS ?=
 
-.PHONY: all deps configure build demo test sanitize lint bench clean python-install
+.PHONY: all deps configure build demo test sanitize fuzz lint bench clean python-install
 
 all: build
 
@@ -39,6 +39,12 @@ test: build
 sanitize:
 	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
 
+# libFuzzer targets of every reader, 120 s each (docs/fuzzing.md); FUZZ_ARGS="--smoke" or
+# FUZZ_ARGS="--time 600 c3d". Builds in build-fuzz with clang.
+FUZZ_ARGS ?=
+fuzz: deps
+	@JOBS=$(JOBS) scripts/fuzz $(FUZZ_ARGS)
+
 # clang-tidy over the library, the tool and the Python bindings; bugprone findings fail (STYLE.md).
 # The other checks of .clang-tidy (readability, modernize, performance) are for editors:
 # `clang-tidy -p build FILE`.
@@ -59,4 +65,4 @@ bench:
 	  --work build-bench/report-load
 
 clean:
-	rm -rf $(BUILD) build-sanitize build-bench
+	rm -rf $(BUILD) build-sanitize build-bench build-fuzz

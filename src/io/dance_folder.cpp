@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/json_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::io {
@@ -61,6 +62,11 @@ json parse_json_file(const fs::path& path) {
     if (e.byte >= text.size()) ss << " (the file ends early: truncated?)";
     ss << ": " << e.what();
     throw InputError(ss.str());
+  } catch (const json::out_of_range& e) {
+    // A number beyond a double's range ("1e999"): nlohmann names no byte, so find it.
+    throw InputError(path.string() + ": byte " +
+                     std::to_string(::keypose::detail::json_error_byte(text)) +
+                     ": malformed JSON: " + e.what());
   }
 }
 

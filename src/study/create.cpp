@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/json_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/io/motion_file.hpp"
 #include "keypose/motion/clip.hpp"
@@ -49,6 +50,9 @@ constexpr std::size_t kMaxQuestionLength = 1000;
 constexpr std::size_t kMaxInstructionsLength = 20000;
 constexpr const char* kDataOpen = "<script type=\"application/json\" id=\"keypose-data\">";
 constexpr const char* kDancesFolder = "dances";
+// Most bytes one track array of a player may hold (a terabyte: far beyond any real dance), so that
+// the sizes frames and points imply are computed without wrapping around.
+constexpr std::uint64_t kMaxTrackBytes = std::uint64_t{1} << 40;
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -151,6 +155,12 @@ Json read_data_block(const fs::path& html) {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file + ": byte " + std::to_string(begin + (e.byte > 0 ? e.byte - 1 : 0)) +
                      ": the data block is not valid JSON (" + e.what() + ")");
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond a double's range ("1e999"): nlohmann names no byte, so find it.
+    const std::size_t at =
+        ::keypose::detail::json_error_byte(std::string_view(page).substr(begin, end - begin));
+    throw InputError(file + ": byte " + std::to_string(begin + (at > 0 ? at - 1 : 0)) +
+                     ": the data block is not valid JSON (" + e.what() + ")");
   }
   const Checker c(file + " (data block)");
   if (!data.is_object()) c.expected("", "a JSON object", data);
@@ -192,6 +202,16 @@ PlayerFacts check_player(const Checker& c, const Json& player) {
   f.points = c.unsigned_integer(player, w, "points");
   f.step = c.unsigned_integer(player, w, "step");
   if (f.step == 0) c.fail("player.step", "expected an integer ≥ 1, found 0");
+  // origin: frames × 3 floats; offsets_mm: frames × points × 3 int16.
+  if (f.frames > kMaxTrackBytes / 12) {
+    c.fail("player.frames", "expected at most " + std::to_string(kMaxTrackBytes / 12) +
+                                " display frames, found " + std::to_string(f.frames));
+  }
+  if (f.frames > 0 && f.points > kMaxTrackBytes / 6 / f.frames) {
+    c.fail("player.points", "expected at most " + std::to_string(kMaxTrackBytes / 6 / f.frames) +
+                                " points for " + std::to_string(f.frames) +
+                                " display frames, found " + std::to_string(f.points));
+  }
   for (const char* key : {"rate_hz", "source_rate_hz"}) {
     const Json& r = c.member(player, w, key);
     if (!r.is_number() || !(r.get<double>() > 0))

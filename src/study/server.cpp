@@ -162,6 +162,52 @@ void send_error(httplib::Response& res, int status, const std::string& message) 
   send_json(res, status, Json{{"error", message}, {"status", status}});
 }
 
+// One request in memory and its response: the connection of Server::respond.
+class MemoryStream final : public httplib::Stream {
+ public:
+  explicit MemoryStream(std::string_view request) : request_(request) {}
+  bool is_readable() const override { return position_ < request_.size(); }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override {
+    const std::size_t n = std::min(size, request_.size() - position_);
+    std::copy_n(request_.data() + position_, n, ptr);
+    position_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    response_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    ip = "127.0.0.1";
+    port = 0;
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    ip = "127.0.0.1";
+    port = 0;
+  }
+  socket_t socket() const override { return INVALID_SOCKET; }
+  std::string take_response() { return std::move(response_); }
+
+ private:
+  std::string_view request_;
+  std::size_t position_ = 0;
+  std::string response_;
+};
+
+// httplib's server with one more way in: a request from memory answered into memory by httplib's
+// own per-request path (process_request: parsing, limits, routes, error and exception handlers),
+// so that Server::respond answers exactly as a connection would be answered.
+class HttpServer final : public httplib::Server {
+ public:
+  std::string respond(std::string_view request) {
+    MemoryStream stream(request);
+    bool connection_closed = false;
+    process_request(stream, /*close_connection=*/true, connection_closed, [](httplib::Request&) {});
+    return stream.take_response();
+  }
+};
+
 std::string cookie_token(const httplib::Request& req) {
   const std::string cookies = req.get_header_value("Cookie");
   std::size_t start = 0;
@@ -205,7 +251,7 @@ struct Server::Impl {
   std::map<std::string, std::size_t> dance_by_id;
   std::map<std::string, std::size_t> dance_by_song;
   std::map<std::pair<std::size_t, std::string>, std::string> blind_text;  // (dance, A) → text
-  httplib::Server http;
+  HttpServer http;
   std::thread thread;
   int bound_port = -1;
   int listen_socket = -1;
@@ -655,6 +701,8 @@ void Server::stop() {
     m.thread.join();
   }
 }
+
+std::string Server::respond(std::string_view request) { return impl_->http.respond(request); }
 
 int Server::port() const noexcept { return impl_->bound_port; }
 const std::string& Server::admin_token() const noexcept { return impl_->options.admin_token; }

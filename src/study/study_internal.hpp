@@ -9,6 +9,7 @@
 #include <string_view>
 #include <utility>
 
+#include "core/json_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::study::detail {
@@ -96,6 +97,10 @@ inline Json parse_document(const std::string& file, const std::string& text) {
     std::ostringstream ss;
     ss << file << ": byte " << e.byte << ": malformed JSON (" << e.what() << ")";
     throw InputError(ss.str());
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond a double's range ("1e999"): nlohmann names no byte, so find it.
+    throw InputError(file + ": byte " + std::to_string(::keypose::detail::json_error_byte(text)) +
+                     ": malformed JSON (" + e.what() + ")");
   }
 }
 

@@ -145,6 +145,36 @@ TEST(DanceFolder, BadInputNamesFileAndPlace) {
   }
 }
 
+// Found by fuzz/dance_folder_fuzz.cpp: a number beyond a double's range is valid JSON syntax that
+// nlohmann refuses with out_of_range (not parse_error), which escaped the reader.
+TEST(DanceFolderFuzzRegression, NumberBeyondADoubleNamesFileAndByte) {
+  TempDir tmp;
+  const fs::path dir = tmp / "dance";
+  write_small_folder(dir);
+  write_text(dir / "skeletons.json",
+             R"({"length": 1, "center": [[0,-1e999,0]], "skeletons": [[[0,1,0]]]})");
+  try {
+    (void)read_dance_folder(dir.string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "skeletons.json").string() +
+                  ": byte 34: malformed JSON: [json.exception.out_of_range.406] number overflow "
+                  "parsing '-1e999'");
+  }
+  write_small_folder(dir);
+  write_text(dir / "config.json", R"({"start_position": 1E400, "end_position": 5})");
+  try {
+    (void)read_dance_folder(dir.string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "config.json").string() +
+                  ": byte 24: malformed JSON: [json.exception.out_of_range.406] number overflow "
+                  "parsing '1E400'");
+  }
+}
+
 TEST(DanceFolder, MissingFilesAndFolders) {
   TempDir tmp;
   EXPECT_THROW(read_dance_folder((tmp / "nope").string()), InputError);

@@ -249,6 +249,15 @@ TEST_F(StudyCreate, ACorruptReportIsAnInputErrorNamingIt) {
   test::write_text(html, broken);
   expect_error<InputError>([&] { create_study(dirs, o); },
                            {html.string(), "byte ", "not valid JSON"});
+  // A number beyond a double's range (the bug fuzz/dance_folder_fuzz.cpp found in skeletons.json,
+  // here in the data block): an InputError with the byte too.
+  std::string overflow = page;
+  const std::size_t number = overflow.find("\"player\"");
+  overflow.insert(number, "\"huge\":1e999,");
+  test::write_text(html, overflow);
+  expect_error<InputError>([&] { create_study(dirs, o); },
+                           {html.string(), "byte " + std::to_string(number + 11), "not valid JSON",
+                            "number overflow parsing '1e999'"});
   // No data block at all.
   test::write_text(html, "<!DOCTYPE html><html><body>hello</body></html>");
   expect_error<InputError>([&] { create_study(dirs, o); }, {html.string(), "no data block"});
@@ -503,6 +512,63 @@ TEST_F(StudyCreate, ReadStudyNamesTheFileAndTheBadField) {
                            {edited.string(), "byte 30", "malformed JSON"});
   expect_error<InputError>([&] { read_study((study_dir() / "none.json").string()); },
                            {"none.json", "no such file"});
+}
+
+// Found while writing a fuzz target for report.html: frames and points so large that the array
+// sizes they imply wrapped around 2^64, so that empty arrays passed for 2^62 frames.
+TEST(StudyCreateFuzzRegression, ArraySizesThatWrapAroundAreRefused) {
+  const test::TempDir tmp;
+  const fs::path dir = tmp / "analysis";
+  fs::create_directories(dir);
+  // Arrays of the sizes the wrapped products ask for.
+  const auto report = [&](const std::string& frames, const std::string& points,
+                          const std::string& origin, const std::string& offsets) {
+    json tracks = json::array();
+    for (const char* id : {"keypose", "original", "uniform"}) {
+      tracks.push_back({{"id", id}, {"origin", origin}, {"offsets_mm", offsets}});
+    }
+    const json player = {{"frames", json::parse(frames)}, {"points", json::parse(points)},
+                         {"step", 1},          {"rate_hz", 30.0},
+                         {"source_rate_hz", 120.0}, {"bones", json::array()},
+                         {"tracks", tracks},   {"audio", nullptr}};
+    test::write_text(dir / "report.html",
+                     "<!DOCTYPE html><script type=\"application/json\" id=\"keypose-data\">" +
+                         json{{"schema", "keypose-report/1"}, {"player", player}}.dump() +
+                         "</script>");
+  };
+  CreateOptions o;
+  o.out = (tmp / "s" / "STUDY.json").string();
+  o.seed = 1;
+  o.force = true;
+  const std::string data_block = (dir / "report.html").string() + " (data block): ";
+  report("4611686018427387904", "0", "b64:f32:", "b64:i16:");  // 2^62 × 12 bytes wraps to 0
+  expect_error<InputError>([&] { create_study({dir.string()}, o); },
+                           {data_block + "player.frames: expected at most 91625968981 display "
+                                         "frames, found 4611686018427387904"});
+  // 1 × 3074457345618258603 × 6 bytes wraps to 2.
+  report("1", "3074457345618258603", "b64:f32:AAAAAAAAAAAAAAAA", "b64:i16:AAA=");
+  expect_error<InputError>([&] { create_study({dir.string()}, o); },
+                           {data_block + "player.points: expected at most 183251937962 points for "
+                                         "1 display frames, found 3074457345618258603"});
+  EXPECT_FALSE(fs::exists(tmp / "s"));
+}
+
+// The bug fuzz/dance_folder_fuzz.cpp found in skeletons.json, here in STUDY.json: a number beyond a
+// double's range is JSON syntax nlohmann refuses with out_of_range (not parse_error), which
+// escaped read_study as an exception other than InputError.
+TEST(StudyFuzzRegression, NumberBeyondADoubleNamesFileAndByte) {
+  const test::TempDir tmp;
+  const fs::path file = tmp / "STUDY.json";
+  test::write_text(file, R"({"schema": "keypose-study/1", "trials_per_participant": -1e999})");
+  try {
+    (void)read_study(file.string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              file.string() +
+                  ": byte 62: malformed JSON ([json.exception.out_of_range.406] number overflow "
+                  "parsing '-1e999')");
+  }
 }
 
 // Two of the shared dances (KEYPOSE_TEST_DATA or ../shared/data): analysed, reported with the song

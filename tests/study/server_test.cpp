@@ -231,6 +231,28 @@ TEST(StudyServer, TwoParticipantsAnswerEveryTrialBlindAndTheVotesMatchTheAssignm
   EXPECT_EQ(run.store->progress().votes, 6);
 }
 
+// Server::respond, the fuzzer's way in (fuzz/server_fuzz.cpp): one request answered in process,
+// before start() and without a socket, as a connection is answered.
+TEST(StudyServer, RespondAnswersARequestInProcess) {
+  StudyFixture fx;
+  Store store(fx.dir / "votes.sqlite", fx.study.id);
+  ServeOptions o;
+  o.admin_token = "admin-token-0123456789";
+  Server server(fx.study, store, o);
+  const std::string ok = server.respond("GET /api/study HTTP/1.1\r\nHost: x\r\n\r\n");
+  EXPECT_THAT(ok, ::testing::StartsWith("HTTP/1.1 200 OK\r\n"));
+  EXPECT_THAT(ok, HasSubstr("\"total\":3"));
+  const std::string bad =
+      server.respond("POST /api/vote HTTP/1.1\r\nHost: x\r\nContent-Length: 5\r\n\r\nhello");
+  EXPECT_THAT(bad, ::testing::StartsWith("HTTP/1.1 400 Bad Request\r\n"));
+  EXPECT_THAT(bad, HasSubstr("malformed JSON: expected an object"));
+  const std::string unknown = server.respond("GET /nowhere HTTP/1.1\r\nHost: x\r\n\r\n");
+  EXPECT_THAT(unknown, ::testing::StartsWith("HTTP/1.1 404 Not Found\r\n"));
+  EXPECT_THAT(unknown, HasSubstr("{\"error\":\"not found\",\"status\":404}"));
+  EXPECT_EQ(server.respond(""), "");
+  EXPECT_EQ(store.progress().participants, 0);
+}
+
 TEST(StudyServer, ConsentPageAndScriptsAreServed) {
   Running run;
   auto c = run.client();

@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "keypose/study/store.hpp"
 #include "keypose/study/study.hpp"
@@ -55,6 +56,12 @@ class Server {
   void start();
   /// Stops listening, waits for requests in flight, joins. Idempotent.
   void stop();
+  /// Answers one HTTP/1.1 request given as its bytes (request line, headers, body) in this process,
+  /// without a socket, exactly as a connection is answered (limits, routes, error pages), and
+  /// returns the response's bytes (status line, headers, body); "" when the request line cannot
+  /// be read at all. Works whether or not start() was called; safe to call from several threads
+  /// like served requests. For tests and the fuzzer (fuzz/server_fuzz.cpp).
+  std::string respond(std::string_view request);
   /// The port bound (after start()); the actual one when ServeOptions::port was 0.
   int port() const noexcept;
   const std::string& admin_token() const noexcept;

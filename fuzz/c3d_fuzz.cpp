@@ -1,0 +1,13 @@
+// libFuzzer target: the C3D reader (io::read_motion on a .c3d file), then prepare.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz_support.hpp"
+#include "motion_fuzz_internal.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path =
+      keypose::fuzz::write_scratch("input.c3d", keypose::fuzz::bytes(data, size));
+  keypose::fuzz::read_and_prepare(path);
+  return 0;
+}

@@ -1,0 +1,14 @@
+// libFuzzer target: the CSV motion reader (io::read_motion on a .csv file, the layout write_csv
+// writes), then prepare.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz_support.hpp"
+#include "motion_fuzz_internal.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path =
+      keypose::fuzz::write_scratch("input.csv", keypose::fuzz::bytes(data, size));
+  keypose::fuzz::read_and_prepare(path);
+  return 0;
+}

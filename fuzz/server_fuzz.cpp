@@ -1,0 +1,71 @@
+// libFuzzer target: the study server's HTTP handling in process (Server::respond: httplib's
+// request parsing, the body limit, every route and its error mapping), no socket. One input is
+// one raw HTTP request; "@TOKEN@" in it becomes the token of a participant created at start-up,
+// "@NEWTOKEN@" that of a participant created for this input (so that trials and votes are
+// reached, the first trials too, however many votes the fuzzer has cast), "@ADMIN@" the admin
+// token. The database grows as the
+// fuzzer adds participants and votes, as a real one does. KEYPOSE_FUZZ_VERBOSE=1 prints each
+// response (to see what a reproduced input did).
+//
+// Beyond the rule of fuzz_support.hpp: the server catches what a handler throws, so a handler's
+// exception other than InputError reaches its log as "internal error" — a bug here.
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+#include "fuzz_support.hpp"
+#include "keypose/study/server.hpp"
+#include "keypose/study/store.hpp"
+#include "keypose/study/study.hpp"
+#include "study_fixture_internal.hpp"
+
+namespace {
+
+constexpr const char* kAdminToken = "fuzz-admin-token-0123456789";
+
+void replace_all(std::string& text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos;
+       at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+}
+
+struct Fixture {
+  keypose::study::Study study = keypose::fuzz::write_fixture_study("server");
+  keypose::study::Store store{keypose::fuzz::scratch_dir() / "server" / "votes.sqlite", study.id};
+  std::string token = store.add_participant(keypose::study::Consent::given).token;
+  std::unique_ptr<keypose::study::Server> server;
+
+  Fixture() {
+    keypose::study::ServeOptions options;
+    options.admin_token = kAdminToken;
+    options.log = [](const std::string& line) {
+      if (line.find("internal error") != std::string::npos) {
+        std::fprintf(stderr, "study server: %s\n", line.c_str());
+        std::abort();
+      }
+    };
+    server = std::make_unique<keypose::study::Server>(study, store, options);
+  }
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static Fixture fx;
+  std::string request(keypose::fuzz::bytes(data, size));
+  if (request.find("@NEWTOKEN@") != std::string::npos) {
+    replace_all(request, "@NEWTOKEN@",
+                fx.store.add_participant(keypose::study::Consent::given).token);
+  }
+  replace_all(request, "@TOKEN@", fx.token);
+  replace_all(request, "@ADMIN@", kAdminToken);
+  const std::string response = fx.server->respond(request);
+  // KEYPOSE_FUZZ_VERBOSE=1 when reproducing: each request's response on standard error.
+  static const bool verbose = std::getenv("KEYPOSE_FUZZ_VERBOSE") != nullptr;
+  if (verbose) std::fprintf(stderr, "%s\n----\n", response.c_str());
+  return 0;
+}
