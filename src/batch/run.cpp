@@ -15,8 +15,11 @@
 #include <mutex>
 #include <new>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 #include <system_error>
 #include <thread>
+#include <type_traits>
 #include <utility>
 
 #include "core/atomic_file_internal.hpp"
@@ -35,33 +38,15 @@ constexpr const char* kRecordFile = "item.json";
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 Json settings_json(const pipeline::AnalyzeSettings& s) {
-  Json j;
-  j["rate_hz"] = s.rate_hz;
-  j["asf"] = s.asf;
-  j["audio"] = s.audio;
-  j["audio_offset_s"] = s.audio_offset_s ? Json(*s.audio_offset_s) : Json(nullptr);
-  j["frozen_min_frames"] = s.frozen_min_frames;
-  j["up_axis"] = s.up_axis;
-  j["gap_fill"] = s.gap_fill;
-  j["max_gap_s"] = s.max_gap_s;
-  j["lowpass_hz"] = s.lowpass_hz;
-  j["centre"] = s.centre;
-  j["heading"] = s.heading;
-  j["energy"] = s.energy;
-  j["threshold_quantile"] = s.threshold_quantile;
-  j["threshold_m_s"] = s.threshold_m_s;
-  j["velocity_window_s"] = s.velocity_window_s;
-  j["minimum_half_window_s"] = s.minimum_half_window_s;
-  j["weights"] = s.weights;
-  j["weights_preset"] = s.weights_preset;
-  j["default_weight"] = s.default_weight;
-  j["min_bpm"] = s.min_bpm;
-  j["max_bpm"] = s.max_bpm;
-  j["tempo_hint_bpm"] = s.tempo_hint_bpm;
-  j["constant_tempo"] = s.constant_tempo;
-  j["window_s"] = s.window_s;
-  j["pose"] = s.pose;
-  j["dim"] = s.dim;
+  Json j = Json::object();
+  s.for_each([&j](const char* name, const auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      j[name] = value ? Json(*value) : Json(nullptr);
+    } else {
+      j[name] = value;
+    }
+  });
   return j;
 }
 
@@ -359,10 +344,10 @@ ItemRecord run_item(const Item& item, const RunOptions& options) {
     const pipeline::AnalyzeSettings s = item_settings(item, options);
     const pipeline::AnalyzeOptions base = s.options();
     base.validate();
-    motion::Clip clip = pipeline::load_motion(item.motion, base.read, base.prepare);
-    pipeline::AnalyzeOptions o = s.options_for(clip);
+    pipeline::Inputs in = pipeline::load_inputs(item.motion, base);
+    pipeline::AnalyzeOptions o = s.options_for(in.clip);
     o.reduce.keep_reconstructions = options.outputs.html;  // the player's side views
-    const pipeline::AnalyzeResult result = pipeline::analyze(std::move(clip), o);
+    const pipeline::AnalyzeResult result = pipeline::analyze(std::move(in.clip), o, std::move(in.song));
     r.status = "ok";
     fill_from(r, result);
     r.wall_s = elapsed();

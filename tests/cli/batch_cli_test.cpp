@@ -17,10 +17,9 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using test::q;
 using test::run_cli;
 using test::TempDir;
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 // Two short demo dances (made by `keypose demo`) and one broken file with its song.
 class BatchCli : public ::testing::Test {

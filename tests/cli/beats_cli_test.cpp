@@ -18,6 +18,7 @@ namespace keypose {
 namespace {
 
 namespace fs = std::filesystem;
+using test::q;
 using test::run_cli;
 using test::TempDir;
 using ::testing::AllOf;
@@ -28,8 +29,6 @@ constexpr int kRateHz = 22050;
 /// A click track's beats sit within a few ms of the clicks (docs/beat.md, "Measured"); 20 ms
 /// leaves room for a tracker being tuned while still failing on a wrong tempo or phase.
 constexpr double kClickBeatToleranceS = 0.02;
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 std::string exact(double v) {
   char buf[32];

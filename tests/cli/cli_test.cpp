@@ -15,10 +15,9 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using test::q;
 using test::run_cli;
 using test::TempDir;
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 TEST(Cli, HelpForEveryCommand) {
   for (const char* cmd : {"", "analyze ", "beats ", "demo "}) {

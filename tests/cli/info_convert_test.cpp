@@ -18,10 +18,9 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::StartsWith;
+using test::q;
 using test::run_cli;
 using test::TempDir;
-
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
 constexpr const char* kGait = "motion/trc/opensim_gait2354_subject01_walk1.trc";
 

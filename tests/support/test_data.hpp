@@ -37,6 +37,9 @@ struct CliRun {
   std::string err;   ///< stderr
 };
 
+/// `p` in single quotes, for the command lines of run_cli (test paths hold no quote).
+inline std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
 /// Runs the built `keypose` binary with `args` (already shell-quoted as needed).
 CliRun run_cli(const std::string& args);
 

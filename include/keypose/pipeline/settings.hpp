@@ -48,6 +48,38 @@ struct AnalyzeSettings {
   std::string pose = reduce::to_string(reduce::Options{}.space);  ///< --pose: world | relative | heading
   std::size_t dim = reduce::Options{}.dim;  ///< --dim
 
+  /// Calls f(name, field) for every field above, in that order, `field` a const reference: the one
+  /// list of the settings by name (the batch's record and resume fingerprint, docs/batch.md).
+  template <typename F>
+  void for_each(F&& f) const {
+    f("rate_hz", rate_hz);
+    f("asf", asf);
+    f("audio", audio);
+    f("audio_offset_s", audio_offset_s);
+    f("frozen_min_frames", frozen_min_frames);
+    f("up_axis", up_axis);
+    f("gap_fill", gap_fill);
+    f("max_gap_s", max_gap_s);
+    f("lowpass_hz", lowpass_hz);
+    f("centre", centre);
+    f("heading", heading);
+    f("energy", energy);
+    f("threshold_quantile", threshold_quantile);
+    f("threshold_m_s", threshold_m_s);
+    f("velocity_window_s", velocity_window_s);
+    f("minimum_half_window_s", minimum_half_window_s);
+    f("weights", weights);
+    f("weights_preset", weights_preset);
+    f("default_weight", default_weight);
+    f("min_bpm", min_bpm);
+    f("max_bpm", max_bpm);
+    f("tempo_hint_bpm", tempo_hint_bpm);
+    f("constant_tempo", constant_tempo);
+    f("window_s", window_s);
+    f("pose", pose);
+    f("dim", dim);
+  }
+
   /// The library's options (weights excepted: they need the motion's marker names, see
   /// options_for). Throws OptionError naming the option by its long name (`--energy`) for a word
   /// outside its set, for --weights with --weights-preset, and for a --heading that is not two
