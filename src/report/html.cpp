@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cassert>
 #include <cctype>
+#include <cstdio>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -11,6 +13,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -24,6 +27,7 @@
 #include "keypose/error.hpp"
 #include "keypose/report/write.hpp"
 #include "report/assets_internal.hpp"
+#include "report/track_internal.hpp"
 
 namespace keypose::report {
 
@@ -32,18 +36,9 @@ using nlohmann::ordered_json;
 
 namespace {
 
-// Little-endian bytes of a typed array (the machine is little-endian: checked below).
-template <typename T>
-std::string typed(const char* type, const std::vector<T>& values) {
-  static_assert(std::endian::native == std::endian::little, "the report's arrays are little-endian");
-  const auto* p = reinterpret_cast<const char*>(values.data());
-  return std::string("b64:") + type + ":" +
-         ::keypose::detail::base64_encode(std::string_view(p, values.size() * sizeof(T)));
-}
-
-std::string f32(const std::vector<float>& v) { return typed("f32", v); }
-std::string i16(const std::vector<std::int16_t>& v) { return typed("i16", v); }
-std::string u8(const std::vector<std::uint8_t>& v) { return typed("u8", v); }
+std::string f32(const std::vector<float>& v) { return detail::typed_array("f32", v); }
+std::string i16(const std::vector<std::int16_t>& v) { return detail::typed_array("i16", v); }
+std::string u8(const std::vector<std::uint8_t>& v) { return detail::typed_array("u8", v); }
 
 float to_f32(double v) { return static_cast<float>(v); }  // NaN stays NaN
 
@@ -93,45 +88,14 @@ void drawn_points(const DisplaySkeleton& s, const double* in, std::vector<double
   }
 }
 
-// One track of the player: per display frame an origin (mean of the seen points) and each
-// point's offset from it in whole millimetres (−32768 = missing). A body is far smaller than the
-// ±32.767 m an int16 holds; a point further than that from the frame's mean is clamped.
+// One track of the player (report/track_internal.hpp) from frames × points × 3 positions.
 ordered_json player_track(const char* id, const char* label, std::span<const double> positions,
                           std::size_t frames, const DisplaySkeleton& skeleton, std::size_t step) {
-  const std::size_t points = skeleton.drawn();
-  const std::size_t shown = ceil_div(frames, step);
-  std::vector<double> frame;
-  std::vector<float> origin(shown * 3);
-  std::vector<std::int16_t> offsets(shown * points * 3);
-  for (std::size_t s = 0; s < shown; ++s) {
-    drawn_points(skeleton, positions.data() + s * step * skeleton.points * 3, frame);
-    const double* p = frame.data();
-    std::array<double, 3> o{0, 0, 0};
-    std::size_t seen = 0;
-    for (std::size_t j = 0; j < points; ++j) {
-      const double* q = p + j * 3;
-      if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) continue;
-      for (std::size_t k = 0; k < 3; ++k) o[k] += q[k];
-      ++seen;
-    }
-    for (std::size_t k = 0; k < 3; ++k) {
-      o[k] = seen > 0 ? o[k] / static_cast<double>(seen) : 0.0;
-      origin[s * 3 + k] = static_cast<float>(o[k]);
-    }
-    for (std::size_t j = 0; j < points; ++j) {
-      const double* q = p + j * 3;
-      const bool ok = std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
-      for (std::size_t k = 0; k < 3; ++k) {
-        std::int16_t v = std::numeric_limits<std::int16_t>::min();
-        if (ok) {
-          const double mm = std::round((q[k] - static_cast<double>(origin[s * 3 + k])) * 1000.0);
-          v = static_cast<std::int16_t>(std::clamp(mm, -32767.0, 32767.0));
-        }
-        offsets[(s * points + j) * 3 + k] = v;
-      }
-    }
-  }
-  return {{"id", id}, {"label", label}, {"origin", f32(origin)}, {"offsets_mm", i16(offsets)}};
+  const detail::EncodedTrack t = detail::encode_track(
+      frames, step, skeleton.drawn(), [&](std::size_t f, std::vector<double>& out) {
+        drawn_points(skeleton, positions.data() + f * skeleton.points * 3, out);
+      });
+  return {{"id", id}, {"label", label}, {"origin", f32(t.origin)}, {"offsets_mm", i16(t.offsets_mm)}};
 }
 
 std::string lower_extension(const std::string& path) {
@@ -152,7 +116,37 @@ std::string audio_mime(const std::string& path) {
   return "application/octet-stream";
 }
 
-ordered_json audio_json(const pipeline::AnalyzeResult& r, ReportAudio mode) {
+// Large strings kept out of the JSON serialiser (a song is megabytes): the JSON holds a token in
+// each one's place, swapped for the string as the page is written (script_block). Only for
+// strings that JSON writes as they are and that hold no '<' (base64 data URLs). The tokens carry
+// a random nonce, so no string from the input can be taken for one.
+class Splices {
+ public:
+  Splices() {
+    std::random_device device;
+    const std::uint64_t nonce = (static_cast<std::uint64_t>(device()) << 32) | device();
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(nonce));
+    prefix_ = std::string("keypose-splice-") + hex + "-";
+  }
+  /// The token that stands for `payload` in the JSON.
+  std::string hold(std::string payload) {
+    assert(payload.find_first_of("<\\\"") == std::string::npos);
+    bytes_ += payload.size();
+    payloads_.push_back(std::move(payload));
+    return prefix_ + std::to_string(payloads_.size() - 1);
+  }
+  const std::string& prefix() const noexcept { return prefix_; }
+  const std::string& payload(std::size_t i) const { return payloads_.at(i); }
+  std::size_t bytes() const noexcept { return bytes_; }
+
+ private:
+  std::string prefix_;
+  std::vector<std::string> payloads_;
+  std::size_t bytes_ = 0;
+};
+
+ordered_json audio_json(const pipeline::AnalyzeResult& r, ReportAudio mode, Splices& splices) {
   if (mode == ReportAudio::none || r.audio.path.empty()) return nullptr;
   std::string src, embedded;
   if (mode == ReportAudio::link) {
@@ -166,8 +160,8 @@ ordered_json audio_json(const pipeline::AnalyzeResult& r, ReportAudio mode) {
       mp3 = audio::encode_mp3(r.audio.path);
     }
     const std::string bytes = mp3 ? std::move(*mp3) : ::keypose::detail::read_file(r.audio.path);
-    src = "data:" + (mp3 ? std::string("audio/mpeg") : audio_mime(r.audio.path)) + ";base64," +
-          ::keypose::detail::base64_encode(bytes);
+    src = splices.hold("data:" + (mp3 ? std::string("audio/mpeg") : audio_mime(r.audio.path)) +
+                       ";base64," + ::keypose::detail::base64_encode(bytes));
     embedded = mp3 ? "MP3 made from the song" : "the song file as it is";
   }
   ordered_json a = {{"src", src}, {"offset_s", r.audio.offset_s}, {"duration_s", r.audio.duration_s}};
@@ -262,7 +256,7 @@ ordered_json latent_json(const pipeline::AnalyzeResult& r, const HtmlOptions& o)
 }
 
 ordered_json player_json(const pipeline::AnalyzeResult& r, const DisplaySkeleton& skeleton,
-                         const HtmlOptions& o) {
+                         const HtmlOptions& o, Splices& splices) {
   const motion::Clip& clip = r.clip;
   const std::size_t points = skeleton.drawn();
   const std::size_t budget = std::max<std::size_t>(1, o.max_player_point_frames);
@@ -302,24 +296,43 @@ ordered_json player_json(const pipeline::AnalyzeResult& r, const DisplaySkeleton
                     {"tracks", tracks},
                     {"order", order},
                     {"keyposes_s", keyposes_s},
-                    {"audio", audio_json(r, o.audio)}};
+                    {"audio", audio_json(r, o.audio, splices)}};
   if (!note.empty()) p["note"] = note;
   return p;
 }
 
-// JSON inside <script>: "</script" would end the element early and "<!--" would change how the
-// rest is parsed; every '<' written as the JSON escape "\u003c" (the same string) rules both out.
-// A '<' only ever appears inside JSON strings, so the escape is always valid.
-std::string script_safe(const std::string& json) {
+// The data element: JSON inside <script>, where "</script" would end the element early and "<!--"
+// would change how the rest is parsed; every '<' written as the JSON escape "\u003c" (the same
+// string) rules both out. A '<' only ever appears inside JSON strings, so the escape is always
+// valid. The splices' tokens are replaced by their strings on the way.
+std::string script_block(const std::string& json, const Splices& splices) {
+  static constexpr std::string_view kOpen = "<script type=\"application/json\" id=\"keypose-data\">";
+  static constexpr std::string_view kClose = "</script>";
   std::string out;
-  out.reserve(json.size());
-  for (const char c : json) {
-    if (c == '<') {
-      out += "\\u003c";
+  out.reserve(kOpen.size() + json.size() + splices.bytes() + kClose.size());
+  out.append(kOpen);
+  const std::string& prefix = splices.prefix();
+  std::size_t done = 0;
+  std::size_t lt = json.find('<'), token = json.find(prefix);
+  while (lt != std::string::npos || token != std::string::npos) {
+    if (lt < token) {
+      out.append(json, done, lt - done);
+      out.append("\\u003c");
+      done = lt + 1;
+      lt = json.find('<', done);
     } else {
-      out += c;
+      out.append(json, done, token - done);
+      std::size_t end = token + prefix.size(), index = 0;
+      for (; end < json.size() && json[end] >= '0' && json[end] <= '9'; ++end) {
+        index = index * 10 + static_cast<std::size_t>(json[end] - '0');
+      }
+      out.append(splices.payload(index));
+      done = end;
+      token = json.find(prefix, done);
     }
   }
+  out.append(json, done);
+  out.append(kClose);
   return out;
 }
 
@@ -337,7 +350,10 @@ std::string fill_template(std::string_view page,
     at.emplace_back(pos, i);
   }
   std::sort(at.begin(), at.end());
+  std::size_t size = page.size();
+  for (const auto& fill : fills) size += fill.second.size();
   std::string out;
+  out.reserve(size);
   std::size_t done = 0;
   for (const auto& [pos, i] : at) {
     out.append(page.substr(done, pos - done));
@@ -373,6 +389,7 @@ std::string linked_song_name(const pipeline::AnalyzeResult& result) {
 
 std::string report_html(const pipeline::AnalyzeResult& r, const HtmlOptions& o) {
   const DisplaySkeleton skeleton = display_skeleton(r.clip);
+  Splices splices;
   ordered_json data = {{"schema", "keypose-report/1"},
                        {"title", fs::path(r.clip.source()).filename().string()},
                        {"result", ordered_json::parse(result_json(r))},
@@ -380,14 +397,13 @@ std::string report_html(const pipeline::AnalyzeResult& r, const HtmlOptions& o) 
                        {"skeleton", skeleton_json(skeleton)},
                        {"gallery", gallery_json(r, skeleton)},
                        {"latent", latent_json(r, o)},
-                       {"player", player_json(r, skeleton, o)},
+                       {"player", player_json(r, skeleton, o, splices)},
                        {"report_options",
                         {{"audio", to_string(o.audio)},
                          {"max_player_point_frames", o.max_player_point_frames},
                          {"max_latent_rows", o.max_latent_rows}}}};
-  const std::string block = "<script type=\"application/json\" id=\"keypose-data\">" +
-                            script_safe(data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)) +
-                            "</script>";
+  const std::string block = script_block(
+      data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), splices);
   const std::string title = ::keypose::detail::xml_escape("keypose — " + data["title"].get<std::string>());
   return fill_template(detail::report_template(), {{"{{TITLE}}", title},
                                                    {"/*KEYPOSE_CSS*/", detail::report_css()},

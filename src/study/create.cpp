@@ -27,6 +27,7 @@
 #include "keypose/motion/clip.hpp"
 #include "keypose/study/study.hpp"
 #include "core/base64_internal.hpp"
+#include "report/track_internal.hpp"
 #include "study/study_internal.hpp"
 
 namespace keypose::study {
@@ -337,61 +338,22 @@ DrawnSkeleton drawn_skeleton(const Checker& c, const Json& data) {
   return s;
 }
 
-template <typename T>
-std::string typed_array(const char* type, const std::vector<T>& values) {
-  const auto* p = reinterpret_cast<const char*>(values.data());
-  return std::string("b64:") + type + ":" +
-         ::keypose::detail::base64_encode(std::string_view(p, values.size() * sizeof(T)));
-}
-
-// One player track from world positions (frames × real points × 3, metres), exactly as the report
-// encodes its own (src/report/html.cpp, player_track): every `step`-th frame; per display frame the
-// mean of the finite drawn points as a float origin, each point's offset from that float origin in
-// whole millimetres (clamped to ±32767), −32768 where a coordinate is missing.
+// One player track from world positions (frames × real points × 3, metres), encoded as the
+// report encodes its own (report/track_internal.hpp).
 Json make_track(const std::string& id, const std::string& label, std::span<const double> positions,
                 std::size_t frames, const DrawnSkeleton& skeleton, std::size_t step) {
-  static_assert(std::endian::native == std::endian::little,
-                "the player's arrays are little-endian");
-  const std::size_t points = skeleton.drawn();
-  const std::size_t shown = (frames + step - 1) / step;
-  std::vector<float> origin(shown * 3);
-  std::vector<std::int16_t> offsets(shown * points * 3);
-  std::vector<double> frame;
-  for (std::size_t s = 0; s < shown; ++s) {
-    const double* in = positions.data() + s * step * skeleton.real_points * 3;
-    frame.assign(in, in + skeleton.real_points * 3);
-    for (const auto& m : skeleton.midpoints) {
-      for (std::size_t k = 0; k < 3; ++k)
-        frame.push_back(0.5 * (in[m[0] * 3 + k] + in[m[1] * 3 + k]));
-    }
-    std::array<double, 3> o{0, 0, 0};
-    std::size_t seen = 0;
-    for (std::size_t j = 0; j < points; ++j) {
-      const double* q = frame.data() + j * 3;
-      if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) continue;
-      for (std::size_t k = 0; k < 3; ++k) o[k] += q[k];
-      ++seen;
-    }
-    for (std::size_t k = 0; k < 3; ++k) {
-      origin[s * 3 + k] = static_cast<float>(seen > 0 ? o[k] / static_cast<double>(seen) : 0.0);
-    }
-    for (std::size_t j = 0; j < points; ++j) {
-      const double* q = frame.data() + j * 3;
-      const bool ok = std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]);
-      for (std::size_t k = 0; k < 3; ++k) {
-        std::int16_t v = std::numeric_limits<std::int16_t>::min();
-        if (ok) {
-          const double mm = std::round((q[k] - static_cast<double>(origin[s * 3 + k])) * 1000.0);
-          v = static_cast<std::int16_t>(std::clamp(mm, -32767.0, 32767.0));
+  const report::detail::EncodedTrack t = report::detail::encode_track(
+      frames, step, skeleton.drawn(), [&](std::size_t f, std::vector<double>& frame) {
+        const double* in = positions.data() + f * skeleton.real_points * 3;
+        frame.assign(in, in + skeleton.real_points * 3);
+        for (const auto& m : skeleton.midpoints) {
+          for (std::size_t k = 0; k < 3; ++k) frame.push_back(0.5 * (in[m[0] * 3 + k] + in[m[1] * 3 + k]));
         }
-        offsets[(s * points + j) * 3 + k] = v;
-      }
-    }
-  }
+      });
   return {{"id", id},
           {"label", label},
-          {"origin", typed_array("f32", origin)},
-          {"offsets_mm", typed_array("i16", offsets)}};
+          {"origin", report::detail::typed_array("f32", t.origin)},
+          {"offsets_mm", report::detail::typed_array("i16", t.offsets_mm)}};
 }
 
 std::string substitute_name(std::string file, const std::string& name) {
