@@ -63,14 +63,17 @@ target_include_directories(keypose
 target_link_libraries(keypose
   PRIVATE $<BUILD_INTERFACE:keypose_warnings>
           Eigen3::Eigen nlohmann_json::nlohmann_json
-          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 PkgConfig::HTTPLIB Threads::Threads)
+          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 PkgConfig::HTTPLIB Threads::Threads
+          ${OPENBLAS_SERIAL_LIBRARY})
+target_include_directories(keypose SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR})
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 # Nothing reads errno after a math call; without it sqrt and friends vectorise.
 target_compile_options(keypose PRIVATE -fno-math-errno)
-# The per-hop loops of the onset function, the decimator and the beat model: fully optimised in
-# every build type but Debug (docs/performance.md).
+# The per-hop loops of the onset function, the decimator and the beat model, the per-frame loops
+# of the energy and of PCA: fully optimised in every build type but Debug (docs/performance.md).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
   set_source_files_properties(src/beat/onset.cpp src/beat/halfband.cpp src/beat/hmm.cpp src/beat/tracker.cpp
+                              src/pause/energy.cpp src/reduce/pca.cpp
                               PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
 set_target_properties(keypose PROPERTIES POSITION_INDEPENDENT_CODE ON)

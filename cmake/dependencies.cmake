@@ -16,3 +16,13 @@ if(KEYPOSE_FFT STREQUAL "fftw")
 else()
   message(FATAL_ERROR "KEYPOSE_FFT=${KEYPOSE_FFT}: the only backend is fftw")
 endif()
+# PCA's covariance and projections (src/reduce/pca.cpp): OpenBLAS, the serial build, so that a
+# process's threads are the ones keypose starts (batch --jobs, the audio decoder) and "per core"
+# means one core. Debian's OpenBLAS picks its kernels for the CPU at run time (DYNAMIC_ARCH).
+set(KEYPOSE_OPENBLAS_DIR /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial)
+find_library(OPENBLAS_SERIAL_LIBRARY openblas PATHS ${KEYPOSE_OPENBLAS_DIR} NO_DEFAULT_PATH REQUIRED)
+find_path(OPENBLAS_SERIAL_INCLUDE_DIR cblas.h
+          PATHS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial NO_DEFAULT_PATH REQUIRED)
+# The library sits outside the loader's default folders: binaries find it by their run path.
+list(APPEND CMAKE_BUILD_RPATH ${KEYPOSE_OPENBLAS_DIR})
+list(APPEND CMAKE_INSTALL_RPATH ${KEYPOSE_OPENBLAS_DIR})

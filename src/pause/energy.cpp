@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 
+#include "core/simd_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::pause {
@@ -14,6 +16,75 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::size_t frames_for(double seconds, double rate_hz) {
   return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(seconds * rate_hz)));
+}
+
+// The Savitzky–Golay derivative of one frame, t in [h, frames − h): out = scale · Σ_{k=1..h}
+// k (x(t+k) − x(t−k)) over the `width` coordinates of a row (the centre tap has weight 0).
+// Built for AVX2 and for any x86-64 (src/core/simd_internal.hpp).
+KEYPOSE_HOT_LOOP void velocity_row(const double* p, std::size_t width, std::size_t t, std::size_t h,
+                                   double scale, double* out) {
+  // Four coordinates at a time held in registers across the taps (the sums run over k in the
+  // same order as the plain loop: the same numbers).
+  std::size_t c = 0;
+  for (; c + 4 <= width; c += 4) {
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+    for (std::size_t k = 1; k <= h; ++k) {
+      const double* ahead = p + (t + k) * width + c;
+      const double* behind = p + (t - k) * width + c;
+      const double kk = static_cast<double>(k);
+      a0 += kk * (ahead[0] - behind[0]);
+      a1 += kk * (ahead[1] - behind[1]);
+      a2 += kk * (ahead[2] - behind[2]);
+      a3 += kk * (ahead[3] - behind[3]);
+    }
+    out[c] = a0 * scale;
+    out[c + 1] = a1 * scale;
+    out[c + 2] = a2 * scale;
+    out[c + 3] = a3 * scale;
+  }
+  for (; c < width; ++c) {
+    double a = 0.0;
+    for (std::size_t k = 1; k <= h; ++k) {
+      a += static_cast<double>(k) * (p[(t + k) * width + c] - p[(t - k) * width + c]);
+    }
+    out[c] = a * scale;
+  }
+}
+
+// Frames whose differentiation window [t − h, t + h] lies in the clip and holds only valid
+// frames: the frames velocity_row may be asked for.
+std::vector<std::uint8_t> differentiable(const motion::Clip& clip, std::size_t h) {
+  const std::size_t frames = clip.frames();
+  std::vector<std::uint8_t> ok(frames, 0);
+  if (frames < 2 * h + 1) return ok;
+  std::vector<std::size_t> invalid_prefix(frames + 1, 0);
+  for (std::size_t f = 0; f < frames; ++f) {
+    invalid_prefix[f + 1] = invalid_prefix[f] + (clip.valid(f) ? 0 : 1);
+  }
+  for (std::size_t t = h; t + h < frames; ++t) {
+    ok[t] = invalid_prefix[t + h + 1] - invalid_prefix[t - h] == 0 ? 1 : 0;
+  }
+  return ok;
+}
+
+// |v_i| and |v_i − v_c| of every marker of a frame: squares first, then the roots in a loop of
+// their own (it vectorises).
+KEYPOSE_HOT_LOOP void speeds(const double* v, const double* vc, std::size_t markers, double* speed,
+                             double* speed_local) {
+  for (std::size_t i = 0; i < markers; ++i) {
+    const double* vi = v + i * 3;
+    speed[i] = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
+    const double d0 = vi[0] - vc[0], d1 = vi[1] - vc[1], d2 = vi[2] - vc[2];
+    speed_local[i] = d0 * d0 + d1 * d1 + d2 * d2;
+  }
+  for (std::size_t i = 0; i < markers; ++i) speed[i] = std::sqrt(speed[i]);
+  for (std::size_t i = 0; i < markers; ++i) speed_local[i] = std::sqrt(speed_local[i]);
+}
+
+double sg_scale(double rate_hz, std::size_t h) {
+  double denom = 0.0;
+  for (std::size_t k = 1; k <= h; ++k) denom += 2.0 * static_cast<double>(k * k);
+  return rate_hz / denom;
 }
 }  // namespace
 
@@ -62,31 +133,13 @@ void Options::validate(std::size_t markers) const {
 }
 
 std::vector<double> marker_velocities(const motion::Clip& clip, std::size_t h) {
-  const std::size_t frames = clip.frames();
   const std::size_t width = clip.markers() * 3;
-  std::vector<double> v(frames * width, kNaN);
+  std::vector<double> v(clip.frames() * width, kNaN);
   if (h == 0) h = 1;
-  if (frames < 2 * h + 1) return v;
-  double denom = 0.0;
-  for (std::size_t k = 1; k <= h; ++k) denom += 2.0 * static_cast<double>(k * k);
-  const double scale = clip.rate_hz() / denom;
-  const auto p = clip.positions_m();
-  // Frames whose window touches an invalid frame stay NaN: count invalid frames in the window.
-  std::vector<std::size_t> invalid_prefix(frames + 1, 0);
-  for (std::size_t f = 0; f < frames; ++f) {
-    invalid_prefix[f + 1] = invalid_prefix[f] + (clip.valid(f) ? 0 : 1);
-  }
-  for (std::size_t t = h; t + h < frames; ++t) {
-    if (invalid_prefix[t + h + 1] - invalid_prefix[t - h] != 0) continue;
-    double* out = v.data() + t * width;
-    std::fill(out, out + width, 0.0);
-    for (std::size_t k = 1; k <= h; ++k) {
-      const double* ahead = p.data() + (t + k) * width;
-      const double* behind = p.data() + (t - k) * width;
-      const double kk = static_cast<double>(k);
-      for (std::size_t c = 0; c < width; ++c) out[c] += kk * (ahead[c] - behind[c]);
-    }
-    for (std::size_t c = 0; c < width; ++c) out[c] *= scale;
+  const std::vector<std::uint8_t> ok = differentiable(clip, h);
+  const double scale = sg_scale(clip.rate_hz(), h);
+  for (std::size_t t = 0; t < ok.size(); ++t) {
+    if (ok[t] != 0) velocity_row(clip.positions_m().data(), width, t, h, scale, v.data() + t * width);
   }
   return v;
 }
@@ -94,12 +147,15 @@ std::vector<double> marker_velocities(const motion::Clip& clip, std::size_t h) {
 double quantile(std::vector<double> values, double q) {
   std::erase_if(values, [](double x) { return !std::isfinite(x); });
   if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
   const double pos = q * static_cast<double>(values.size() - 1);
   const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
   const double frac = pos - static_cast<double>(lo);
-  return values[lo] + frac * (values[hi] - values[lo]);
+  // The lo-th smallest by selection, then the (lo+1)-th: the smallest of what lies above it.
+  const auto at = values.begin() + static_cast<std::ptrdiff_t>(lo);
+  std::nth_element(values.begin(), at, values.end());
+  const double below = *at;
+  const double above = lo + 1 < values.size() ? *std::min_element(at + 1, values.end()) : below;
+  return below + frac * (above - below);
 }
 
 std::vector<std::size_t> local_minima(const std::vector<double>& values, std::size_t h,
@@ -138,13 +194,19 @@ Result find_pauses(const motion::Clip& clip, const Options& options) {
   for (double& x : w) x /= wsum;
 
   // Body-centre velocity is the mean of the centre markers' velocities (the derivative is linear).
-  const std::vector<double> v = marker_velocities(clip, r.velocity_half_window_frames);
+  // One frame's velocities at a time: the energies need no more (a long capture's velocities
+  // would be as large as its positions).
+  const std::size_t h = r.velocity_half_window_frames;
+  const std::vector<std::uint8_t> ok = differentiable(clip, h);
+  const double scale = sg_scale(clip.rate_hz(), h);
+  std::vector<double> row(markers * 3), speed(markers), speed_local(markers);
+  const double* vt = row.data();
   const auto& centre = clip.centre_markers();
   r.energy_global_m_s.assign(frames, kNaN);
   r.energy_local_m_s.assign(frames, kNaN);
   for (std::size_t t = 0; t < frames; ++t) {
-    const double* vt = v.data() + t * markers * 3;
-    if (std::isnan(vt[0])) continue;
+    if (ok[t] == 0) continue;
+    velocity_row(clip.positions_m().data(), markers * 3, t, h, scale, row.data());
     double vc[3] = {0.0, 0.0, 0.0};
     for (std::size_t m : centre) {
       for (std::size_t k = 0; k < 3; ++k) vc[k] += vt[m * 3 + k];
@@ -152,11 +214,10 @@ Result find_pauses(const motion::Clip& clip, const Options& options) {
     for (double& x : vc) x /= static_cast<double>(centre.size());
     double eg = 0.0, el = 0.0;
     if (options.form == EnergyForm::speed_sum) {
+      speeds(vt, vc, markers, speed.data(), speed_local.data());
       for (std::size_t i = 0; i < markers; ++i) {
-        const double* vi = vt + i * 3;
-        eg += w[i] * std::sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
-        const double d0 = vi[0] - vc[0], d1 = vi[1] - vc[1], d2 = vi[2] - vc[2];
-        el += w[i] * std::sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+        eg += w[i] * speed[i];
+        el += w[i] * speed_local[i];
       }
     } else {
       double sg[3] = {0.0, 0.0, 0.0}, sl[3] = {0.0, 0.0, 0.0};

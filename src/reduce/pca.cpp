@@ -1,12 +1,17 @@
 #include "keypose/reduce/pca.hpp"
 
+#include <cblas.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
+#include "core/simd_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::reduce {
@@ -15,9 +20,18 @@ namespace {
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstRowMap = Eigen::Map<const RowMatrix>;
 
-// Rotation about +y by angle a applied to (x, z): R_y(a) maps +z to (sin a, 0, cos a).
-inline void rotate_y(double a, double& x, double& z) {
-  const double c = std::cos(a), s = std::sin(a);
+// Frames per block of the covariance and the evaluation: a block of 60 markers (1 MB) stays in
+// the cache between the BLAS calls and the loops that follow them.
+constexpr std::size_t kBlockFrames = 512;
+
+blasint blas_int(std::size_t v) {
+  assert(v <= static_cast<std::size_t>(std::numeric_limits<blasint>::max()));
+  return static_cast<blasint>(v);
+}
+
+// Rotation about +y by angle a, given as c = cos a and s = sin a, applied to (x, z): R_y(a) maps
+// +z to (sin a, 0, cos a).
+inline void rotate_y(double c, double s, double& x, double& z) {
   const double nx = c * x + s * z;
   const double nz = -s * x + c * z;
   x = nx;
@@ -90,29 +104,108 @@ std::vector<double> headings(const motion::Clip& clip) {
   return h;
 }
 
+// Pose vectors of a clip made one row at a time when asked (what pose_frames stores, without a
+// second copy of a long capture), or read from stored PoseFrames.
+class detail::PoseSource {
+ public:
+  PoseSource(const motion::Clip& clip, PoseSpace space)
+      : clip_(&clip), space_(space), frames_(clip.frames()), dims_(clip.markers() * 3) {
+    if (space == PoseSpace::heading) {
+      heading_ = headings(clip);
+      cos_.resize(frames_);
+      sin_.resize(frames_);
+      for (std::size_t f = 0; f < frames_; ++f) {
+        cos_[f] = std::cos(-heading_[f]);
+        sin_[f] = std::sin(-heading_[f]);
+      }
+    }
+  }
+  explicit PoseSource(const PoseFrames& stored)
+      : stored_(&stored), space_(stored.space), frames_(stored.frames), dims_(stored.dims) {}
+
+  std::size_t frames() const noexcept { return frames_; }
+  std::size_t dims() const noexcept { return dims_; }
+  PoseSpace space() const noexcept { return space_; }
+  double heading(std::size_t f) const noexcept {
+    if (stored_ != nullptr) return stored_->heading_rad[f];
+    return heading_.empty() ? 0.0 : heading_[f];
+  }
+  std::array<double, 3> root(std::size_t f) const noexcept {
+    if (stored_ != nullptr) {
+      const double* r = stored_->root_m.data() + f * 3;
+      return {r[0], r[1], r[2]};
+    }
+    return space_ == PoseSpace::world ? std::array<double, 3>{0.0, 0.0, 0.0} : clip_->centre(f);
+  }
+
+  /// P(f) into out (dims values): the row as stored, or the frame minus its body centre, rotated
+  /// by minus its heading.
+  void row(std::size_t f, double* out) const {
+    if (stored_ != nullptr) {
+      const double* in = stored_->data.data() + f * dims_;
+      std::copy(in, in + dims_, out);
+      return;
+    }
+    const double* in = clip_->positions_m().data() + f * dims_;
+    if (space_ == PoseSpace::world) {
+      std::copy(in, in + dims_, out);
+      return;
+    }
+    const auto c = clip_->centre(f);
+    if (space_ == PoseSpace::relative) {
+      for (std::size_t i = 0; i < dims_; i += 3) {
+        out[i] = in[i] - c[0];
+        out[i + 1] = in[i + 1] - c[1];
+        out[i + 2] = in[i + 2] - c[2];
+      }
+      return;
+    }
+    const double ca = cos_[f], sa = sin_[f];
+    for (std::size_t i = 0; i < dims_; i += 3) {
+      double x = in[i] - c[0], z = in[i + 2] - c[2];
+      rotate_y(ca, sa, x, z);
+      out[i] = x;
+      out[i + 1] = in[i + 1] - c[1];
+      out[i + 2] = z;
+    }
+  }
+
+  /// The inverse: a pose vector of frame f back to world coordinates.
+  void to_world(std::size_t f, const double* pose, double* out) const {
+    const auto r = root(f);
+    const double a = heading(f);
+    const double ca = std::cos(a), sa = std::sin(a);
+    for (std::size_t i = 0; i + 2 < dims_; i += 3) {
+      double x = pose[i], z = pose[i + 2];
+      if (a != 0.0) rotate_y(ca, sa, x, z);
+      out[i] = x + r[0];
+      out[i + 1] = pose[i + 1] + r[1];
+      out[i + 2] = z + r[2];
+    }
+  }
+
+ private:
+  const motion::Clip* clip_ = nullptr;
+  const PoseFrames* stored_ = nullptr;
+  PoseSpace space_ = PoseSpace::heading;
+  std::size_t frames_ = 0, dims_ = 0;
+  std::vector<double> heading_, cos_, sin_;  // heading: per frame, and cos, sin of its opposite
+};
+
 PoseFrames pose_frames(const motion::Clip& clip, PoseSpace space) {
+  const detail::PoseSource source(clip, space);
   PoseFrames out;
   out.space = space;
-  out.frames = clip.frames();
-  out.dims = clip.markers() * 3;
-  const auto p = clip.positions_m();
-  out.data.assign(p.begin(), p.end());
-  out.root_m.assign(out.frames * 3, 0.0);
-  out.heading_rad.assign(out.frames, 0.0);
-  if (space == PoseSpace::world) return out;
-  if (space == PoseSpace::heading) out.heading_rad = headings(clip);
+  out.frames = source.frames();
+  out.dims = source.dims();
+  out.data.resize(out.frames * out.dims);
+  out.root_m.resize(out.frames * 3);
+  out.heading_rad.resize(out.frames);
   for (std::size_t f = 0; f < out.frames; ++f) {
-    const auto c = clip.centre(f);
-    std::copy(c.begin(), c.end(), out.root_m.begin() + static_cast<std::ptrdiff_t>(f * 3));
-    double* row = out.data.data() + f * out.dims;
-    const double a = -out.heading_rad[f];
-    for (std::size_t m = 0; m < clip.markers(); ++m) {
-      double x = row[m * 3] - c[0], y = row[m * 3 + 1] - c[1], z = row[m * 3 + 2] - c[2];
-      if (space == PoseSpace::heading) rotate_y(a, x, z);
-      row[m * 3] = x;
-      row[m * 3 + 1] = y;
-      row[m * 3 + 2] = z;
-    }
+    source.row(f, out.data.data() + f * out.dims);
+    const auto r = source.root(f);
+    std::copy(r.begin(), r.end(), out.root_m.begin() + static_cast<std::ptrdiff_t>(f * 3));
+    out.heading_rad[f] = source.heading(f);
   }
   return out;
 }
@@ -120,39 +213,63 @@ PoseFrames pose_frames(const motion::Clip& clip, PoseSpace space) {
 void to_world(const PoseFrames& poses, std::size_t frame, std::span<const double> pose,
               std::span<double> world_out) {
   assert(pose.size() == poses.dims && world_out.size() == poses.dims);
-  const double* root = poses.root_m.data() + frame * 3;
-  const double a = poses.heading_rad[frame];
-  for (std::size_t i = 0; i + 2 < poses.dims; i += 3) {
-    double x = pose[i], z = pose[i + 2];
-    if (a != 0.0) rotate_y(a, x, z);
-    world_out[i] = x + root[0];
-    world_out[i + 1] = pose[i + 1] + root[1];
-    world_out[i + 2] = z + root[2];
-  }
+  detail::PoseSource(poses).to_world(frame, pose.data(), world_out.data());
 }
 
 Basis Basis::fit(const PoseFrames& poses, const std::vector<std::size_t>& frames) {
+  return fit(detail::PoseSource(poses), frames);
+}
+
+Basis Basis::fit(const detail::PoseSource& poses, const std::vector<std::size_t>& frames) {
   if (frames.size() < 2) {
     throw InputError("a PCA basis needs at least 2 frames, got " + std::to_string(frames.size()));
   }
-  const auto dims = static_cast<Eigen::Index>(poses.dims);
-  const auto m = static_cast<Eigen::Index>(frames.size());
-  Eigen::MatrixXd x(m, dims);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    const auto f = frames[static_cast<std::size_t>(i)];
-    assert(f < poses.frames);
-    x.row(i) = Eigen::Map<const Eigen::RowVectorXd>(poses.data.data() + f * poses.dims, dims);
+  const std::size_t n = poses.dims();
+  const std::size_t m = frames.size();
+  // One pass over the frames: Σ (x − s) and Σ (x − s)(x − s)ᵀ about a shift s close to the mean
+  // (the mean of every 64th frame), then cov = [Σ (x − s)(x − s)ᵀ − M (x̄ − s)(x̄ − s)ᵀ] / (M − 1).
+  // With s near x̄ the correction is tiny, so nothing cancels; a long capture is read once.
+  std::vector<double> shift(n, 0.0), row(n);
+  std::size_t sampled = 0;
+  for (std::size_t i = 0; i < m; i += 64, ++sampled) {
+    assert(frames[i] < poses.frames());
+    poses.row(frames[i], row.data());
+    for (std::size_t k = 0; k < n; ++k) shift[k] += row[k];
   }
-  if (!x.allFinite()) throw InputError("a PCA basis frame holds a missing coordinate");
-  const Eigen::RowVectorXd mean = x.colwise().mean();
-  x.rowwise() -= mean;
-  const Eigen::MatrixXd cov = (x.transpose() * x) / static_cast<double>(m - 1);
+  for (double& x : shift) x /= static_cast<double>(sampled);
+  std::vector<double> sum(n, 0.0), lower(n * n, 0.0);
+  std::vector<double> block(std::min(m, kBlockFrames) * n);
+  for (std::size_t at = 0; at < m; at += kBlockFrames) {
+    const std::size_t rows = std::min(kBlockFrames, m - at);
+    for (std::size_t i = 0; i < rows; ++i) {
+      double* out = block.data() + i * n;
+      assert(frames[at + i] < poses.frames());
+      poses.row(frames[at + i], out);
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!std::isfinite(out[k])) throw InputError("a PCA basis frame holds a missing coordinate");
+        out[k] -= shift[k];
+        sum[k] += out[k];
+      }
+    }
+    cblas_dsyrk(CblasRowMajor, CblasLower, CblasTrans, blas_int(n), blas_int(rows), 1.0,
+                block.data(), blas_int(n), 1.0, lower.data(), blas_int(n));
+  }
+  std::vector<double> mean(n), offset(n);  // offset = x̄ − s
+  for (std::size_t k = 0; k < n; ++k) {
+    offset[k] = sum[k] / static_cast<double>(m);
+    mean[k] = shift[k] + offset[k];
+  }
+  cblas_dsyr(CblasRowMajor, CblasLower, blas_int(n), -static_cast<double>(m), offset.data(), 1,
+             lower.data(), blas_int(n));
+  const auto dims = static_cast<Eigen::Index>(n);
+  // Row-major lower half = the lower triangle the solver reads; the divisor is M − 1.
+  const Eigen::MatrixXd cov = ConstRowMap(lower.data(), dims, dims) / static_cast<double>(m - 1);
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
   if (eig.info() != Eigen::Success) throw InputError("PCA: the eigen decomposition did not converge");
 
   Basis b;
   b.fitted_frames_ = frames.size();
-  b.mean_.assign(mean.data(), mean.data() + dims);
+  b.mean_ = std::move(mean);
   b.eigenvalues_.resize(static_cast<std::size_t>(dims));
   b.components_.resize(static_cast<std::size_t>(dims * dims));
   // Eigen sorts ascending; we want descending.
@@ -223,64 +340,133 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
   return out;
 }
 
-BasisResult evaluate(const motion::Clip& clip, const PoseFrames& poses, const Basis& basis,
-                     std::string name, std::vector<std::size_t> frames, std::size_t dim,
-                     const std::vector<std::size_t>& keypose_frames, bool keep_reconstruction) {
-  BasisResult r;
-  r.name = std::move(name);
-  r.frames = std::move(frames);
-  r.eigenvalues = basis.eigenvalues();
-  for (std::size_t d = 1; d <= 5; ++d) r.contribution[d - 1] = basis.contribution(d);
-  r.dim = dim;
+namespace {
 
-  const auto n = static_cast<Eigen::Index>(poses.frames);
-  const auto dims = static_cast<Eigen::Index>(poses.dims);
-  const auto d = static_cast<Eigen::Index>(dim);
-  const ConstRowMap p(poses.data.data(), n, dims);
-  const Eigen::Map<const Eigen::RowVectorXd> mean(basis.mean().data(), dims);
-  const ConstRowMap w(basis.component(0).data(), d, dims);  // rows = top-d eigenvectors
+// One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and P^l − P = W_dᵀ P^d − c
+// (eq. 11 minus the pose) into diff. Four partial sums per dot product keep it vectorised; the
+// poses stream through once, so this is bound by memory, not by the d·3N multiply-adds.
+KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const double* w,
+                                  std::size_t n, std::size_t d, double* latent, double* diff) {
+  for (std::size_t k = 0; k < n; ++k) diff[k] = pose[k] - mean[k];  // c, for now
+  for (std::size_t i = 0; i < d; ++i) {
+    const double* wi = w + i * n;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    std::size_t k = 0;
+    for (; k + 4 <= n; k += 4) {
+      s0 += wi[k] * diff[k];
+      s1 += wi[k + 1] * diff[k + 1];
+      s2 += wi[k + 2] * diff[k + 2];
+      s3 += wi[k + 3] * diff[k + 3];
+    }
+    for (; k < n; ++k) s0 += wi[k] * diff[k];
+    latent[i] = (s0 + s1) + (s2 + s3);
+  }
+  for (std::size_t k = 0; k < n; ++k) diff[k] = -diff[k];
+  for (std::size_t i = 0; i < d; ++i) {
+    const double* wi = w + i * n;
+    const double l = latent[i];
+    for (std::size_t k = 0; k < n; ++k) diff[k] += l * wi[k];
+  }
+}
 
-  // P^d = (P − K̄) W_dᵀ for every frame at once; P^l = K̄ + P^d W_d.
-  RowMatrix latent = (p.rowwise() - mean) * w.transpose();
-  RowMatrix recon = (latent * w).rowwise() + mean;
-  r.latent.assign(latent.data(), latent.data() + latent.size());
-
-  const std::size_t markers = clip.markers();
-  std::vector<std::uint8_t> is_keypose(poses.frames, 0);
-  for (std::size_t f : keypose_frames) is_keypose[f] = 1;
+// One basis to evaluate: what to fit it on and whether to keep its world reconstruction.
+struct Evaluation {
+  const Basis* basis = nullptr;
+  BasisResult result;
+  bool keep_reconstruction = false;
   double marker_sum = 0.0, keypose_marker_sum = 0.0;
   std::size_t keypose_count = 0;
-  for (Eigen::Index f = 0; f < n; ++f) {
-    const auto uf = static_cast<std::size_t>(f);
-    if (!clip.valid(uf)) continue;
-    const Eigen::RowVectorXd diff = recon.row(f) - p.row(f);
-    r.errors.error_total_m += diff.norm();
-    double per_marker = 0.0;
-    for (std::size_t m = 0; m < markers; ++m) {
-      per_marker += diff.segment(static_cast<Eigen::Index>(m * 3), 3).norm();
-    }
-    marker_sum += per_marker;
-    ++r.errors.frames;
-    if (is_keypose[uf] != 0) {
-      keypose_marker_sum += per_marker;
-      ++keypose_count;
+};
+
+// Evaluates every basis of `jobs` at dimension `dim` in one pass over the frames, block by block
+// (project_row, then the norms of P^l − P: eq. 12). A long capture's poses are made once.
+KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseSource& poses,
+                                   std::size_t dim, const std::vector<std::size_t>& keypose_frames,
+                                   std::vector<Evaluation>& jobs) {
+  const std::size_t n = poses.dims(), count = poses.frames();
+  const std::size_t markers = clip.markers();
+  std::vector<std::uint8_t> is_keypose(count, 0);
+  for (std::size_t f : keypose_frames) is_keypose[f] = 1;
+  for (auto& job : jobs) {
+    BasisResult& r = job.result;
+    r.eigenvalues = job.basis->eigenvalues();
+    for (std::size_t d = 1; d <= 5; ++d) r.contribution[d - 1] = job.basis->contribution(d);
+    r.dim = dim;
+    r.latent.resize(count * dim);
+    if (job.keep_reconstruction) r.reconstruction_m.resize(count * n);
+  }
+  const std::size_t block_rows = std::min(count, kBlockFrames);
+  std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers);
+  for (std::size_t at = 0; at < count; at += kBlockFrames) {
+    const std::size_t rows = std::min(kBlockFrames, count - at);
+    for (std::size_t i = 0; i < rows; ++i) poses.row(at + i, pose_block.data() + i * n);
+    for (auto& job : jobs) {
+      BasisResult& r = job.result;
+      const Basis& basis = *job.basis;
+      const double* w = basis.component(0).data();  // rows = top-d eigenvectors
+      const double* mean = basis.mean().data();
+      double* latent = r.latent.data() + at * dim;
+      for (std::size_t i = 0; i < rows; ++i) {
+        project_row(pose_block.data() + i * n, mean, w, n, dim, latent + i * dim,
+                    block.data() + i * n);
+      }
+      for (std::size_t i = 0; i < rows; ++i) {
+        const std::size_t f = at + i;
+        const double* diff = block.data() + i * n;
+        if (job.keep_reconstruction) {
+          basis.reconstruct({latent + i * dim, dim}, recon);
+          poses.to_world(f, recon.data(), r.reconstruction_m.data() + f * n);
+        }
+        if (!clip.valid(f)) continue;
+        // Squared distances first, then their roots in a loop of its own (it vectorises).
+        double total = 0.0, per_marker = 0.0;
+        for (std::size_t m = 0; m < markers; ++m) {
+          const double* q = diff + m * 3;
+          squared[m] = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+          total += squared[m];
+        }
+        for (std::size_t m = 0; m < markers; ++m) squared[m] = std::sqrt(squared[m]);
+        for (std::size_t m = 0; m < markers; ++m) per_marker += squared[m];
+        r.errors.error_total_m += std::sqrt(total);
+        job.marker_sum += per_marker;
+        ++r.errors.frames;
+        if (is_keypose[f] != 0) {
+          job.keypose_marker_sum += per_marker;
+          ++job.keypose_count;
+        }
+      }
     }
   }
   const auto md = static_cast<double>(markers);
-  if (r.errors.frames > 0) {
-    r.errors.mean_marker_error_m = marker_sum / (static_cast<double>(r.errors.frames) * md);
-  }
-  if (keypose_count > 0) {
-    r.errors.mean_marker_error_at_keyposes_m = keypose_marker_sum / (static_cast<double>(keypose_count) * md);
-  }
-  if (keep_reconstruction) {
-    r.reconstruction_m.resize(poses.frames * poses.dims);
-    for (std::size_t f = 0; f < poses.frames; ++f) {
-      to_world(poses, f, {recon.data() + f * poses.dims, poses.dims},
-               {r.reconstruction_m.data() + f * poses.dims, poses.dims});
+  for (auto& job : jobs) {
+    Errors& e = job.result.errors;
+    if (e.frames > 0) e.mean_marker_error_m = job.marker_sum / (static_cast<double>(e.frames) * md);
+    if (job.keypose_count > 0) {
+      e.mean_marker_error_at_keyposes_m =
+          job.keypose_marker_sum / (static_cast<double>(job.keypose_count) * md);
     }
   }
-  return r;
+}
+
+Evaluation evaluation(const Basis& basis, std::string name, std::vector<std::size_t> frames,
+                      bool keep_reconstruction) {
+  Evaluation e;
+  e.basis = &basis;
+  e.result.name = std::move(name);
+  e.result.frames = std::move(frames);
+  e.keep_reconstruction = keep_reconstruction;
+  return e;
+}
+
+}  // namespace
+
+BasisResult evaluate(const motion::Clip& clip, const PoseFrames& poses, const Basis& basis,
+                     std::string name, std::vector<std::size_t> frames, std::size_t dim,
+                     const std::vector<std::size_t>& keypose_frames, bool keep_reconstruction) {
+  std::vector<Evaluation> jobs;
+  jobs.push_back(evaluation(basis, std::move(name), std::move(frames), keep_reconstruction));
+  evaluate_all(clip, detail::PoseSource(poses), dim, keypose_frames, jobs);
+  return std::move(jobs.front().result);
 }
 
 Result reduce(const motion::Clip& clip, const std::vector<std::size_t>& keypose_frames,
@@ -295,29 +481,41 @@ Result reduce(const motion::Clip& clip, const std::vector<std::size_t>& keypose_
   Result r;
   r.space = options.space;
   r.dim = options.dim;
-  const PoseFrames poses = pose_frames(clip, options.space);
+  const detail::PoseSource poses(clip, options.space);  // rows made when needed: no second copy
 
+  // Fit the three bases, then evaluate them together in one pass over the frames.
   std::vector<std::size_t> all = uniform_frames(clip, clip.valid_frames());
+  std::optional<Basis> all_basis, keypose_basis, uniform_basis;
+  std::vector<std::size_t> uni;
   if (all.size() >= 2) {
-    const Basis b = Basis::fit(poses, all);
-    r.all_frames = std::make_unique<BasisResult>(evaluate(clip, poses, b, "all_frames", all,
-                                                          options.dim, keypose_frames, false));
+    all_basis = Basis::fit(poses, all);
   } else {
     r.warnings.emplace_back("fewer than 2 valid frames: no PCA basis at all");
   }
   if (keypose_frames.size() >= 2) {
-    const Basis kb = Basis::fit(poses, keypose_frames);
-    r.keypose = std::make_unique<BasisResult>(evaluate(clip, poses, kb, "keypose", keypose_frames,
-                                                       options.dim, keypose_frames,
-                                                       options.keep_reconstructions));
-    std::vector<std::size_t> uni = uniform_frames(clip, keypose_frames.size());
-    const Basis ub = Basis::fit(poses, uni);
-    r.uniform = std::make_unique<BasisResult>(evaluate(clip, poses, ub, "uniform", std::move(uni),
-                                                       options.dim, keypose_frames,
-                                                       options.keep_reconstructions));
+    keypose_basis = Basis::fit(poses, keypose_frames);
+    uni = uniform_frames(clip, keypose_frames.size());
+    uniform_basis = Basis::fit(poses, uni);
   } else {
     r.warnings.push_back("only " + std::to_string(keypose_frames.size()) +
                          " keyposes: the keypose and uniform bases need at least 2");
+  }
+  std::vector<Evaluation> jobs;
+  if (all_basis) jobs.push_back(evaluation(*all_basis, "all_frames", std::move(all), false));
+  if (keypose_basis) {
+    jobs.push_back(evaluation(*keypose_basis, "keypose", keypose_frames, options.keep_reconstructions));
+    jobs.push_back(evaluation(*uniform_basis, "uniform", std::move(uni), options.keep_reconstructions));
+  }
+  evaluate_all(clip, poses, options.dim, keypose_frames, jobs);
+  for (auto& job : jobs) {
+    auto result = std::make_unique<BasisResult>(std::move(job.result));
+    if (result->name == "all_frames") {
+      r.all_frames = std::move(result);
+    } else if (result->name == "keypose") {
+      r.keypose = std::move(result);
+    } else {
+      r.uniform = std::move(result);
+    }
   }
   return r;
 }

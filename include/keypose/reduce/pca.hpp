@@ -54,6 +54,12 @@ PoseFrames pose_frames(const motion::Clip& clip, PoseSpace space);
 void to_world(const PoseFrames& poses, std::size_t frame, std::span<const double> pose,
               std::span<double> world_out);
 
+namespace detail {
+class PoseSource;  // pose vectors made on demand (src/reduce/pca.cpp)
+}
+struct Options;
+struct Result;
+
 /// A PCA basis fitted on chosen frames.
 class Basis {
  public:
@@ -78,6 +84,8 @@ class Basis {
   void reconstruct(std::span<const double> latent, std::span<double> pose_out) const;
 
  private:
+  friend Result reduce(const motion::Clip&, const std::vector<std::size_t>&, const Options&);
+  static Basis fit(const detail::PoseSource& poses, const std::vector<std::size_t>& frames);
   std::vector<double> mean_;
   std::vector<double> eigenvalues_;
   std::vector<double> components_;  // row i = eigenvector i
