@@ -35,16 +35,17 @@ std::shared_ptr<const pipeline::AnalyzeResult> run(const char* function, py::han
   } else {
     const std::string path = path_of(input, "motion");
     const pipeline::AnalyzeOptions base = parsed.settings.options();
-    motion::Clip clip;
+    pipeline::Inputs in;
     {
       py::gil_scoped_release release;
       base.validate();
-      clip = pipeline::load_motion(path, base.read, base.prepare);
+      in = pipeline::load_inputs(path, base);  // the motion read while the song is tracked
     }
-    pipeline::AnalyzeOptions o = options_for(parsed, clip);
+    pipeline::AnalyzeOptions o = options_for(parsed, in.clip);
     o.reduce.keep_reconstructions = keep_reconstructions;
     py::gil_scoped_release release;
-    result = std::make_shared<pipeline::AnalyzeResult>(pipeline::analyze(std::move(clip), o));
+    result = std::make_shared<pipeline::AnalyzeResult>(
+        pipeline::analyze(std::move(in.clip), o, std::move(in.song)));
   }
   return result;
 }

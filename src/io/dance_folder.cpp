@@ -228,13 +228,17 @@ motion::RawMotion read_dance_folder(const std::string& dir_string) {
                            std::to_string(span));
   }
 
-  for (const char* name : {"audio.mp3", "audio.wav", "audio.flac", "audio.ogg"}) {
-    if (fs::is_regular_file(dir / name, ec)) {
-      raw.audio_path = (dir / name).string();
-      break;
-    }
-  }
+  raw.audio_path = dance_folder_song(dir_string);
   return raw;
+}
+
+std::string dance_folder_song(const std::string& dir_string) {
+  const fs::path dir(dir_string);
+  std::error_code ec;
+  for (const char* name : {"audio.mp3", "audio.wav", "audio.flac", "audio.ogg"}) {
+    if (fs::is_regular_file(dir / name, ec)) return (dir / name).string();
+  }
+  return "";
 }
 
 void write_dance_folder(const std::string& dir_string, const std::vector<double>& world_cm,

@@ -1,11 +1,15 @@
 #include "keypose/pipeline/analyze.hpp"
 
 #include <cmath>
+#include <exception>
 #include <filesystem>
+#include <future>
+#include <optional>
 #include <sstream>
 
 #include "keypose/audio/decode.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/dance_folder.hpp"
 
 namespace keypose::pipeline {
 
@@ -35,12 +39,12 @@ motion::Clip load_motion(const std::string& path, const motion::PrepareOptions& 
   return load_motion(path, io::ReadOptions{}, options);
 }
 
-AnalyzeResult analyze(const std::string& motion_path, const AnalyzeOptions& options) {
-  options.validate();
-  return analyze(load_motion(motion_path, options.read, options.prepare), options);
+AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options) {
+  return analyze(std::move(clip), options, std::nullopt);
 }
 
-AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options) {
+AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
+                      std::optional<TrackedSong> song) {
   options.validate();
   options.pause.validate(clip.markers());
   options.reduce.validate(clip.markers());
@@ -66,7 +70,12 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options) {
     throw InputError(ss.str());
   }
 
-  r.beats = beat::track_file(audio_path, options.beat);
+  if (song && song->path == audio_path && song->options == options.beat) {
+    if (song->error) std::rethrow_exception(song->error);  // where tracking would have thrown
+    r.beats = std::move(*song->beats);
+  } else {
+    r.beats = beat::track_file(audio_path, options.beat);
+  }
   r.audio.duration_s = r.beats.duration_s > 0 ? r.beats.duration_s : info.duration_s;
   if (r.audio.offset_s >= r.audio.duration_s) {
     std::ostringstream ss;
@@ -103,6 +112,30 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options) {
   for (const auto& w : r.reduction.warnings) r.warnings.push_back("reduce: " + w);
   r.clip = std::move(clip);
   return r;
+}
+
+Inputs load_inputs(const std::string& motion_path, const AnalyzeOptions& options) {
+  options.validate();
+  std::error_code ec;
+  const std::string song = !options.audio_path.empty()          ? options.audio_path
+                           : fs::is_directory(motion_path, ec) ? io::dance_folder_song(motion_path)
+                                                                : std::string();
+  if (song.empty()) return {load_motion(motion_path, options.read, options.prepare), std::nullopt};
+  auto motion = std::async(std::launch::async, [&] {
+    return load_motion(motion_path, options.read, options.prepare);
+  });
+  TrackedSong tracked{song, options.beat, std::nullopt, nullptr};
+  try {
+    tracked.beats = beat::track_file(song, options.beat);
+  } catch (...) {
+    tracked.error = std::current_exception();
+  }
+  return {motion.get(), std::move(tracked)};  // a motion error first
+}
+
+AnalyzeResult analyze(const std::string& motion_path, const AnalyzeOptions& options) {
+  Inputs in = load_inputs(motion_path, options);
+  return analyze(std::move(in.clip), options, std::move(in.song));
 }
 
 }  // namespace keypose::pipeline

@@ -233,9 +233,9 @@ AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::
 int run_analyze(const std::string& motion_path, const std::string& out_dir, const AnalyzeFlags& flags) {
   const AnalyzeOptions base = flags.options();
   base.validate();
-  keypose::motion::Clip clip = keypose::pipeline::load_motion(motion_path, base.read, base.prepare);
-  const AnalyzeOptions o = finish_options(flags, clip);
-  const auto result = keypose::pipeline::analyze(std::move(clip), o);
+  keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(motion_path, base);
+  const AnalyzeOptions o = finish_options(flags, in.clip);
+  const auto result = keypose::pipeline::analyze(std::move(in.clip), o, std::move(in.song));
   keypose::report::write_analysis(result, out_dir, {}, flags.outputs());
   print_summary(result, out_dir);
   print_report_path(out_dir, flags);
@@ -421,10 +421,10 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   const fs::path input = fs::path(out_dir) / "input";
   std::printf("demo     writing a synthetic dance and its song to %s\n", input.string().c_str());
   const keypose::demo::Truth truth = keypose::demo::write_demo_dance(input.string(), demo_options);
-  keypose::motion::Clip clip = keypose::pipeline::load_motion(input.string(), base.read, base.prepare);
-  const AnalyzeOptions o = finish_options(flags, clip);
-  const double rate = clip.rate_hz();
-  const auto result = keypose::pipeline::analyze(std::move(clip), o);
+  keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(input.string(), base);
+  const AnalyzeOptions o = finish_options(flags, in.clip);
+  const double rate = in.clip.rate_hz();
+  const auto result = keypose::pipeline::analyze(std::move(in.clip), o, std::move(in.song));
   keypose::report::write_analysis(result, out_dir,
                                   {{"truth.json", keypose::demo::truth_to_json(truth, rate)}},
                                   flags.outputs());

@@ -45,6 +45,7 @@ struct OnsetOptions {
   double bands_per_octave = 12.0;  ///< log_bands: band resolution; [1, 48]
   double min_hz = 30.0;            ///< log_bands: lowest band centre; [10, max_hz)
   double max_hz = 11000.0;         ///< log_bands: highest band edge (capped at Nyquist)
+  friend bool operator==(const OnsetOptions&, const OnsetOptions&) = default;
   void validate() const;
   /// How many 2:1 half-band stages a signal at `signal_rate_hz` goes through (0 when
   /// analysis_rate_hz is set).
@@ -115,6 +116,7 @@ struct TrackOptions {
   /// must lie inside [min_bpm, max_bpm].
   double tempo_hint_bpm = 0.0;
   TempoMode mode = TempoMode::dynamic;
+  friend bool operator==(const TrackOptions&, const TrackOptions&) = default;
   void validate() const;
 };
 

@@ -31,6 +31,10 @@ inline constexpr std::size_t kDanceRightWaist = 16;
 /// True when `dir` looks like a dance folder (holds skeletons.json).
 bool is_dance_folder(const std::string& dir);
 
+/// The song of a dance folder: DIR/audio.mp3, .wav, .flac or .ogg, the first that exists; "" when
+/// `dir` holds none (or is not a folder).
+std::string dance_folder_song(const std::string& dir);
+
 /// Reads a dance folder. World position of point j at frame i = skeletons[i][j] + center[i].
 /// Returns positions in centimetres (as stored); prepare() converts. Frames where the center
 /// stream or the skeleton stream repeat bit for bit are flagged in `reader_frozen`.

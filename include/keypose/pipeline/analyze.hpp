@@ -1,6 +1,7 @@
 // The whole method on one dance: motion + song → energies, beats, keyposes, PCA bases.
 #pragma once
 
+#include <exception>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,10 +58,38 @@ motion::Clip load_motion(const std::string& path, const io::ReadOptions& read,
 /// The same with default read options.
 motion::Clip load_motion(const std::string& path, const motion::PrepareOptions& options = {});
 
+/// A song tracked ahead of analyze(): its path, the options it was tracked with, and its beats or
+/// what tracking threw (kept for analyze() to report in its place).
+struct TrackedSong {
+  std::string path;
+  beat::TrackOptions options;
+  std::optional<beat::BeatResult> beats;
+  std::exception_ptr error;
+};
+
+/// A prepared clip, and its song already tracked when the song was known before reading.
+struct Inputs {
+  motion::Clip clip;
+  std::optional<TrackedSong> song;
+};
+
+/// load_motion, and meanwhile the song: when the song is known before the motion is read
+/// (`options.audio_path`, else the song of a dance folder), the motion is read and prepared on a
+/// second thread while this one decodes and tracks the song with `options.beat` — on a 4-minute
+/// dance, decoding the song is the floor of the whole run (docs/performance.md). Motion errors
+/// are thrown here; the song's wait for analyze(), so errors come in the same order as when the
+/// stages run one after the other.
+Inputs load_inputs(const std::string& motion_path, const AnalyzeOptions& options);
+
 /// Runs the method end to end. Throws InputError / OptionError before anything is written.
 AnalyzeResult analyze(const std::string& motion_path, const AnalyzeOptions& options = {});
 
 /// Runs the method on a prepared clip.
 AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options = {});
+
+/// The same with the song tracked ahead (load_inputs): used when its path and options are those
+/// the analysis would track with, else the song is tracked again.
+AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
+                      std::optional<TrackedSong> song);
 
 }  // namespace keypose::pipeline
