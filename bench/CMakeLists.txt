@@ -10,3 +10,7 @@ target_compile_definitions(beat_ablation PRIVATE KEYPOSE_SOURCE_DIR="${PROJECT_S
 # The capture of bench/report_load: a long synthetic dance (C3D) and its song (MP3).
 add_executable(report_load_data report_load_data.cpp)
 target_link_libraries(report_load_data PRIVATE keypose keypose_warnings PkgConfig::SNDFILE)
+
+# The motion stage on a long synthetic capture, once per process (its peak memory is read).
+add_executable(motion_stage motion_stage.cpp)
+target_link_libraries(motion_stage PRIVATE keypose keypose_warnings)
