@@ -51,12 +51,16 @@ lint: configure
 
 # Google Benchmark programs and the side-by-side scripts (they print their ratios); report_load:
 # time to open the report of a 10-minute, 120 Hz, 60-marker capture, and its player's frame rate.
+# bench/e2e: every target of docs/performance.md beside its peer in one run (its table).
 bench:
 	@$(MAKE) --no-print-directory build BUILD=build-bench TYPE=Release CMAKE_ARGS="-DKEYPOSE_BUILD_BENCH=ON -DKEYPOSE_BUILD_TESTS=OFF"
+	@build-bench/bench/stage_bench --benchmark_repetitions=3 --benchmark_report_aggregates_only
 	@build-bench/bench/beat_bench --benchmark_repetitions=3 --benchmark_report_aggregates_only
+	@build-bench/bench/motion_stage
 	@bench/beats_vs_aubio --keypose build-bench/keypose
 	@bench/report_load --keypose build-bench/keypose --generator build-bench/bench/report_load_data \
 	  --work build-bench/report-load
+	@bench/e2e --build build-bench
 
 clean:
 	rm -rf $(BUILD) build-sanitize build-bench

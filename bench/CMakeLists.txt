@@ -14,3 +14,7 @@ target_link_libraries(report_load_data PRIVATE keypose keypose_warnings PkgConfi
 # The motion stage on a long synthetic capture, once per process (its peak memory is read).
 add_executable(motion_stage motion_stage.cpp)
 target_link_libraries(motion_stage PRIVATE keypose keypose_warnings)
+
+# Each stage of `keypose analyze` at realistic sizes (Google Benchmark).
+add_executable(stage_bench stage_bench.cpp)
+target_link_libraries(stage_bench PRIVATE keypose keypose_warnings benchmark::benchmark)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -454,7 +455,17 @@ GapSummary fill_all_gaps(std::vector<double>& p, std::size_t frames, std::size_t
                          std::size_t max_run, GapFill method) {
   GapSummary sum;
   const std::size_t stride = points * 3;
+  // Which coordinates have a gap at all, in one pass in memory order: a clean capture (the usual
+  // case) is not walked track by track, frame stride apart, for nothing.
+  std::vector<std::uint8_t> gappy(stride, 0);
+  for (std::size_t f = 0; f < frames; ++f) {
+    const double* row = p.data() + f * stride;
+    for (std::size_t c = 0; c < stride; ++c) {
+      if (!std::isfinite(row[c])) gappy[c] = 1;
+    }
+  }
   for (std::size_t j = 0; j < points; ++j) {
+    if (gappy[j * 3] == 0 && gappy[j * 3 + 1] == 0 && gappy[j * 3 + 2] == 0) continue;
     for (std::size_t k = 0; k < 3; ++k) {
       // Missing samples are missing in all three coordinates: the gaps are the same on each
       // axis, so count them once per point.

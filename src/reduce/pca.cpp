@@ -343,29 +343,47 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
 namespace {
 
 // One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and P^l − P = W_dᵀ P^d − c
-// (eq. 11 minus the pose) into diff. Four partial sums per dot product keep it vectorised; the
-// poses stream through once, so this is bound by memory, not by the d·3N multiply-adds.
-KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const double* w,
-                                  std::size_t n, std::size_t d, double* latent, double* diff) {
+// (eq. 11 minus the pose) into diff. The d dot products share one pass over c, four at a time
+// (D = the dimension when it is small enough to unroll, 0 for any d): the poses stream through
+// once, so this is bound by memory, not by the d·3N multiply-adds.
+template <std::size_t D>
+void project_row_fixed(const double* pose, const double* mean, const double* w, std::size_t n,
+                       std::size_t d, double* latent, double* diff) {
+  constexpr std::size_t kMax = D == 0 ? 1 : D;
+  const std::size_t dims = D == 0 ? d : D;
   for (std::size_t k = 0; k < n; ++k) diff[k] = pose[k] - mean[k];  // c, for now
-  for (std::size_t i = 0; i < d; ++i) {
-    const double* wi = w + i * n;
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (std::size_t i0 = 0; i0 < dims; i0 += kMax) {
+    const std::size_t count = std::min(kMax, dims - i0);
+    double s[kMax][4] = {};
     std::size_t k = 0;
     for (; k + 4 <= n; k += 4) {
-      s0 += wi[k] * diff[k];
-      s1 += wi[k + 1] * diff[k + 1];
-      s2 += wi[k + 2] * diff[k + 2];
-      s3 += wi[k + 3] * diff[k + 3];
+      for (std::size_t i = 0; i < count; ++i) {
+        const double* wi = w + (i0 + i) * n + k;
+        for (std::size_t j = 0; j < 4; ++j) s[i][j] += wi[j] * diff[k + j];
+      }
     }
-    for (; k < n; ++k) s0 += wi[k] * diff[k];
-    latent[i] = (s0 + s1) + (s2 + s3);
+    for (std::size_t i = 0; i < count; ++i) {
+      double tail = 0.0;
+      for (std::size_t kk = k; kk < n; ++kk) tail += w[(i0 + i) * n + kk] * diff[kk];
+      latent[i0 + i] = ((s[i][0] + s[i][1]) + (s[i][2] + s[i][3])) + tail;
+    }
   }
-  for (std::size_t k = 0; k < n; ++k) diff[k] = -diff[k];
-  for (std::size_t i = 0; i < d; ++i) {
-    const double* wi = w + i * n;
-    const double l = latent[i];
-    for (std::size_t k = 0; k < n; ++k) diff[k] += l * wi[k];
+  for (std::size_t k = 0; k < n; ++k) {
+    double v = -diff[k];
+    for (std::size_t i = 0; i < dims; ++i) v += latent[i] * w[i * n + k];
+    diff[k] = v;
+  }
+}
+
+KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const double* w,
+                                  std::size_t n, std::size_t d, double* latent, double* diff) {
+  switch (d) {
+    case 1: project_row_fixed<1>(pose, mean, w, n, d, latent, diff); break;
+    case 2: project_row_fixed<2>(pose, mean, w, n, d, latent, diff); break;
+    case 3: project_row_fixed<3>(pose, mean, w, n, d, latent, diff); break;
+    case 4: project_row_fixed<4>(pose, mean, w, n, d, latent, diff); break;
+    case 5: project_row_fixed<5>(pose, mean, w, n, d, latent, diff); break;
+    default: project_row_fixed<0>(pose, mean, w, n, d, latent, diff); break;
   }
 }
 

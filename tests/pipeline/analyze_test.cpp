@@ -100,6 +100,60 @@ TEST_F(DemoDance, SongEndingBeforeTheMotionIsAWarning) {
   EXPECT_LE(r.beats_motion_s.back(), r.audio.duration_s - *o.audio_offset_s + 1e-9);
 }
 
+TEST_F(DemoDance, ReadingWhileTrackingGivesTheSameAnalysis) {
+  // load_inputs tracks the song while the motion is read; analyze(clip) tracks it afterwards.
+  const Inputs in = load_inputs(dance(), {});
+  ASSERT_TRUE(in.song.has_value());
+  EXPECT_EQ(in.song->path, io::dance_folder_song(dance()));
+  ASSERT_TRUE(in.song->beats.has_value());
+  const AnalyzeResult overlapped = analyze(dance());
+  const AnalyzeResult sequential = analyze(load_motion(dance()));
+  EXPECT_EQ(overlapped.beats.beats_s, sequential.beats.beats_s);
+  EXPECT_EQ(overlapped.beats.tempo_bpm, sequential.beats.tempo_bpm);
+  ASSERT_EQ(overlapped.keyposes.keyposes.size(), sequential.keyposes.keyposes.size());
+  for (std::size_t i = 0; i < overlapped.keyposes.keyposes.size(); ++i) {
+    EXPECT_EQ(overlapped.keyposes.keyposes[i].frame, sequential.keyposes.keyposes[i].frame);
+  }
+  ASSERT_TRUE(overlapped.reduction.keypose && sequential.reduction.keypose);
+  EXPECT_EQ(overlapped.reduction.keypose->errors.error_total_m,
+            sequential.reduction.keypose->errors.error_total_m);
+}
+
+TEST_F(DemoDance, ASongTrackedWithOtherOptionsIsTrackedAgain) {
+  Inputs in = load_inputs(dance(), {});
+  ASSERT_TRUE(in.song && in.song->beats);
+  in.song->beats->beats_s = {1.0, 2.0};  // not what tracking gives
+  AnalyzeOptions same;
+  const AnalyzeResult used = analyze(in.clip, same, in.song);
+  EXPECT_EQ(used.beats.beats_s, (std::vector<double>{1.0, 2.0}));  // same song, same options: used
+  AnalyzeOptions other;
+  other.beat.min_bpm = 50.0;
+  const AnalyzeResult again = analyze(in.clip, other, in.song);
+  EXPECT_GT(again.beats.beats_s.size(), 2u);  // other options: tracked again
+}
+
+TEST(Analyze, MotionErrorsComeBeforeSongErrorsAndSongErrorsStillCome) {
+  test::TempDir tmp;
+  const fs::path d = tmp / "d";
+  std::vector<double> world(30 * 23 * 3);
+  for (std::size_t i = 0; i < world.size(); ++i) world[i] = static_cast<double>(i % 71) + 0.01 * static_cast<double>(i);
+  io::write_dance_folder(d.string(), world, 30, 0, 30);
+  test::write_text(d / "audio.wav", "RIFF this is not a song");
+  try {  // a good motion, a broken song: the song's error, from analyze()
+    (void)analyze(d.string());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("audio.wav"));
+  }
+  test::write_text(d / "skeletons.json", "{\"length\": 3");
+  try {  // both broken: the motion's error first, as when read one after the other
+    (void)analyze(d.string());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("skeletons.json"));
+  }
+}
+
 TEST(Analyze, NoSongIsAClearError) {
   test::TempDir tmp;
   std::vector<double> world(30 * 23 * 3);
