@@ -255,15 +255,16 @@ TEST_F(ReportHtml, GalleryAndLatentFollowTheKeyposes) {
   EXPECT_FLOAT_EQ(kp[0], static_cast<float>(kb.latent[f0 * kb.dim]));
 }
 
-TEST(ReportHtmlText, ScriptEndsInNamesCannotBreakThePage) {
-  test::TempDir tmp;
-  // A motion whose point names hold "</script>" and quotes.
+// The analysis of a small TRC-like motion named `source` with points `names` (4 of them) and a
+// click-track song in `tmp`.
+pipeline::AnalyzeResult named_points_result(const test::TempDir& tmp, const std::string& source,
+                                            const std::vector<std::string>& names) {
   motion::RawMotion raw;
-  raw.source = (tmp / "a<b>&\".trc").string();
+  raw.source = (tmp / source).string();
   raw.format = "trc";
   raw.rate_hz = 50.0;
   raw.frames = 60;
-  raw.names = {"</script><script>alert(1)</script>", "b\"q", "c", "d"};
+  raw.names = names;
   for (std::size_t f = 0; f < raw.frames; ++f) {
     for (std::size_t j = 0; j < 4; ++j) {
       raw.positions.push_back(0.1 * static_cast<double>(j) + 0.01 * std::sin(0.3 * static_cast<double>(f)));
@@ -277,7 +278,14 @@ TEST(ReportHtmlText, ScriptEndsInNamesCannotBreakThePage) {
   pipeline::AnalyzeOptions o;
   o.prepare.detect_up_axis = false;
   o.audio_path = song.string();
-  pipeline::AnalyzeResult r = pipeline::analyze(motion::prepare(raw, o.prepare), o);
+  return pipeline::analyze(motion::prepare(raw, o.prepare), o);
+}
+
+TEST(ReportHtmlText, ScriptEndsInNamesCannotBreakThePage) {
+  test::TempDir tmp;
+  // A motion whose point names hold "</script>" and quotes.
+  pipeline::AnalyzeResult r = named_points_result(
+      tmp, "a<b>&\".trc", {"</script><script>alert(1)</script>", "b\"q", "c", "d"});
   // Whatever the analysis found, a result without keyposes (and so without the two bases).
   r.keyposes.keyposes.clear();
   r.reduction.keypose.reset();
@@ -295,6 +303,20 @@ TEST(ReportHtmlText, ScriptEndsInNamesCannotBreakThePage) {
   EXPECT_TRUE(d["player"]["audio"].is_null()) << "--report-audio none";
   EXPECT_TRUE(d["latent"]["keypose"].is_null());
   EXPECT_EQ(d["gallery"]["frames"].size(), 0u);
+}
+
+TEST(ReportHtmlText, NamesLikeTheSongsPlaceholderStayNames) {
+  // The song's base64 is spliced into the page after the JSON is written, in place of a token;
+  // a name that looks like a token (without the page's random nonce) must stay as it is.
+  test::TempDir tmp;
+  const std::vector<std::string> names = {"keypose-splice-0", "keypose-splice-0000000000000000-0",
+                                          "c", "d"};
+  const pipeline::AnalyzeResult r = named_points_result(tmp, "t.trc", names);
+  const nlohmann::json d = data_block(report_html(r));
+  for (std::size_t i = 0; i < names.size(); ++i) EXPECT_EQ(d["skeleton"]["names"][i], names[i]);
+  const std::string src = d["player"]["audio"]["src"];
+  ASSERT_THAT(src, StartsWith("data:audio/mpeg;base64,"));
+  EXPECT_FALSE(test::unbase64(src.substr(std::strlen("data:audio/mpeg;base64,"))).empty());
 }
 
 TEST_F(ReportHtml, WriteAnalysisWritesTheReportAndTheSongCopy) {
