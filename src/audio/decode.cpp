@@ -11,9 +11,37 @@
 #include <sstream>
 
 #include "audio/resampler_internal.hpp"
+#include "core/simd_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::audio {
+
+namespace {
+
+// The mean of the channels of each of `frames` interleaved frames (stereo, the usual case, in a
+// loop of its own that vectorises; the same sums in the same order either way).
+KEYPOSE_HOT_LOOP void mix_to_mono(const float* interleaved, std::size_t frames, std::size_t channels,
+                                  float* mono) {
+  if (channels == 1) {
+    std::copy_n(interleaved, frames, mono);
+    return;
+  }
+  const float scale = 1.0f / static_cast<float>(channels);
+  if (channels == 2) {
+    for (std::size_t i = 0; i < frames; ++i) {
+      mono[i] = (0.0f + interleaved[2 * i] + interleaved[2 * i + 1]) * scale;
+    }
+    return;
+  }
+  for (std::size_t i = 0; i < frames; ++i) {
+    const float* frame = interleaved + i * channels;
+    float sum = 0.0f;
+    for (std::size_t c = 0; c < channels; ++c) sum += frame[c];
+    mono[i] = sum * scale;
+  }
+}
+
+}  // namespace
 
 namespace {
 
@@ -136,17 +164,7 @@ struct Decoder::Impl {
       input_done = true;
       return false;
     }
-    if (channels == 1) {
-      std::copy_n(interleaved.begin(), got, mono.begin());
-    } else {
-      const float scale = 1.0f / static_cast<float>(channels);
-      for (std::size_t i = 0; i < got; ++i) {
-        const float* frame = interleaved.data() + i * channels;
-        float sum = 0.0f;
-        for (std::size_t c = 0; c < channels; ++c) sum += frame[c];
-        mono[i] = sum * scale;
-      }
-    }
+    mix_to_mono(interleaved.data(), got, channels, mono.data());
     mono_pos = 0;
     mono_len = got;
     return true;

@@ -344,10 +344,12 @@ ItemRecord run_item(const Item& item, const RunOptions& options) {
     const pipeline::AnalyzeSettings s = item_settings(item, options);
     const pipeline::AnalyzeOptions base = s.options();
     base.validate();
-    pipeline::Inputs in = pipeline::load_inputs(item.motion, base);
-    pipeline::AnalyzeOptions o = s.options_for(in.clip);
+    // One item, one core: the motion is read, then the song tracked (no pipeline::load_inputs
+    // overlap), so that --jobs N, or a scheduler's one CPU per task, means what it says.
+    motion::Clip clip = pipeline::load_motion(item.motion, base.read, base.prepare);
+    pipeline::AnalyzeOptions o = s.options_for(clip);
     o.reduce.keep_reconstructions = options.outputs.html;  // the player's side views
-    const pipeline::AnalyzeResult result = pipeline::analyze(std::move(in.clip), o, std::move(in.song));
+    const pipeline::AnalyzeResult result = pipeline::analyze(std::move(clip), o);
     r.status = "ok";
     fill_from(r, result);
     r.wall_s = elapsed();

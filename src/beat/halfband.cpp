@@ -3,6 +3,7 @@
 #include <numbers>
 
 #include "beat/halfband_internal.hpp"
+#include "core/simd_internal.hpp"
 
 namespace keypose::beat::detail {
 
@@ -37,7 +38,7 @@ HalfBand::HalfBand() : taps_(kTaps), work_(kTaps - 1, 0.0f) {
   for (float& t : taps_) t = static_cast<float>(t / sum);  // unit gain at DC
 }
 
-void HalfBand::process(std::span<const float> in, std::vector<float>& out) {
+KEYPOSE_HOT_LOOP void HalfBand::process(std::span<const float> in, std::vector<float>& out) {
   // Pending input: the kTaps − 1 samples of history (or fewer at the very start, zeros), then
   // the new block. Output m stands at pending input 2m + kTaps − 1 (the last tap), i.e. it needs
   // samples 2m … 2m + kTaps − 1. Split into even and odd samples, each non-zero tap is then a
