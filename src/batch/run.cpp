@@ -25,6 +25,7 @@
 #include "core/atomic_file_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/pipeline/analyze.hpp"
+#include "keypose/report/html.hpp"
 
 namespace keypose::batch {
 
@@ -48,15 +49,6 @@ Json settings_json(const pipeline::AnalyzeSettings& s) {
     }
   });
   return j;
-}
-
-const char* audio_word(report::ReportAudio a) {
-  switch (a) {
-    case report::ReportAudio::embed: return "embed";
-    case report::ReportAudio::link: return "link";
-    case report::ReportAudio::none: return "none";
-  }
-  return "?";
 }
 
 std::string absolute_text(const std::string& p) {
@@ -197,7 +189,7 @@ std::string fingerprint(const Item& item, const RunOptions& options) {
   paths.weights = absolute_text(s.weights);
   j["settings"] = settings_json(paths);
   j["outputs"] = {{"report", options.outputs.html ? "html" : "none"},
-                  {"report_audio", audio_word(options.outputs.html_options.audio)},
+                  {"report_audio", report::to_string(options.outputs.html_options.audio)},
                   {"figures", options.outputs.svg_figures ? "svg" : "none"}};
   Json files = Json::array();
   std::error_code ec;
