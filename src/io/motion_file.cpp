@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "core/text_internal.hpp"
 #include "keypose/error.hpp"
@@ -132,7 +134,12 @@ std::string describe_json(const motion::RawMotion& m) {
   const bool sized = m.positions.size() == m.frames * points * 3;
 
   // Gaps: per point, the frames where its sample is missing (any coordinate not finite).
+  // Keys are unique (a repeated name gets " (2)", " (3)" …), found in hash sets and appended
+  // in order: ordered_json's own lookups are linear, quadratic over thousands of points.
   ordered_json gaps = ordered_json::object();
+  auto& gap_entries = gaps.get_ref<ordered_json::object_t&>();
+  std::unordered_set<std::string> used;
+  std::unordered_map<std::string, std::size_t> next_suffix;
   std::size_t missing_total = 0;
   for (std::size_t j = 0; j < points; ++j) {
     std::size_t missing = 0;
@@ -142,8 +149,16 @@ std::string describe_json(const motion::RawMotion& m) {
     }
     missing_total += missing;
     std::string key = m.names[j];
-    for (std::size_t k = 2; gaps.contains(key); ++k) key = m.names[j] + " (" + std::to_string(k) + ")";
-    gaps[key] = missing;
+    if (used.contains(key)) {
+      std::size_t& k = next_suffix.try_emplace(m.names[j], 2).first->second;
+      do {
+        key = m.names[j] + " (" + std::to_string(k++) + ")";
+      } while (used.contains(key));
+    }
+    used.insert(key);
+    // The vector under the ordered map: the key is known to be new.
+    static_cast<std::vector<ordered_json::object_t::value_type>&>(gap_entries)
+        .emplace_back(std::move(key), missing);
   }
   ordered_json facts = ordered_json::object();
   for (const auto& [k, v] : m.facts) {

@@ -148,6 +148,31 @@ TEST(MotionFile, DescribeJsonTellsWhatTheFileHolds) {
   EXPECT_EQ(parsed["markers"].size(), 3u);
 }
 
+// Repeated names keep one gap entry each, in file order, the later ones suffixed; a name that
+// looks like a suffixed one is not confused with it. Thousands of repeats (found by the C3D
+// fuzzer: 5 889 points of one name took seconds) are answered in linear time.
+TEST(MotionFile, DescribeJsonKeepsEveryRepeatedName) {
+  TempDir tmp;
+  write_text(tmp / "small.trc", kSmallTrc);
+  motion::RawMotion m = read_motion((tmp / "small.trc").string());
+  m.names = {"A", "A", "A (2)"};
+  const auto j = nlohmann::ordered_json::parse(describe_json(m));
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j["gaps"].items()) keys.push_back(k);
+  EXPECT_EQ(keys, (std::vector<std::string>{"A", "A (2)", "A (2) (2)"}));
+  EXPECT_EQ(j["gaps"]["A (2)"], 2) << "the second A is marker B's column";
+  EXPECT_EQ(j["gaps"]["A (2) (2)"], 4);
+
+  constexpr std::size_t kMany = 20000;
+  m.names.assign(kMany, "same");
+  m.frames = 0;
+  m.positions.clear();
+  const auto many = nlohmann::ordered_json::parse(describe_json(m));
+  ASSERT_EQ(many["gaps"].size(), kMany);
+  EXPECT_TRUE(many["gaps"].contains("same (20000)"));
+  EXPECT_FALSE(many["gaps"].contains("same (20001)"));
+}
+
 TEST(MotionFile, WriteMotionByExtension) {
   TempDir tmp;
   write_text(tmp / "small.trc", kSmallTrc);
