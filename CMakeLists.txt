@@ -86,8 +86,10 @@ target_link_libraries(keypose
           ${OPENBLAS_SERIAL_LIBRARY})
 target_include_directories(keypose SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR})
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
-# Nothing reads errno after a math call; without it sqrt and friends vectorise.
-target_compile_options(keypose PRIVATE -fno-math-errno)
+# Nothing reads errno after a math call; without it sqrt and friends vectorise. No contraction
+# of a * b + c into one FMA (GCC contracts in C++ whenever the target has FMA, as the AVX-512
+# versions of the hot loops do): the same numbers on every x86-64 (src/core/simd_internal.hpp).
+target_compile_options(keypose PRIVATE -fno-math-errno -ffp-contract=off)
 # The per-hop loops of the onset function, the decimator and the beat model, the per-frame loops
 # of the energy and of PCA: fully optimised in every build type but Debug (docs/performance.md).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")

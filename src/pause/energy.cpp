@@ -18,37 +18,36 @@ std::size_t frames_for(double seconds, double rate_hz) {
   return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(seconds * rate_hz)));
 }
 
+// L coordinates of one frame's derivative from c on, held in L accumulators across the taps (the
+// compiler keeps them in registers: L / 4 independent AVX chains, L / 8 AVX-512 ones).
+template <std::size_t L>
+[[gnu::always_inline]] inline void velocity_slice(const double* p, std::size_t width, std::size_t t,
+                                                  std::size_t h, double scale, std::size_t c,
+                                                  double* out) {
+  double a[L] = {};
+  double kk = 0.0;
+  for (std::size_t k = 1; k <= h; ++k) {
+    const double* ahead = p + (t + k) * width + c;
+    const double* behind = p + (t - k) * width + c;
+    kk += 1.0;  // = k, exactly
+    for (std::size_t j = 0; j < L; ++j) a[j] += kk * (ahead[j] - behind[j]);
+  }
+  for (std::size_t j = 0; j < L; ++j) out[c + j] = a[j] * scale;
+}
+
 // The Savitzky–Golay derivative of one frame, t in [h, frames − h): out = scale · Σ_{k=1..h}
 // k (x(t+k) − x(t−k)) over the `width` coordinates of a row (the centre tap has weight 0).
-// Built for AVX2 and for any x86-64 (src/core/simd_internal.hpp).
+// Thirty-two coordinates at a time, then sixteen, four, one: a sum over the taps is a chain of
+// dependent adds, and enough chains side by side keep the adder busy. Every coordinate's sum runs
+// over k in the same order whatever its slice: the same numbers. Built for AVX-512, AVX2 and any
+// x86-64 (src/core/simd_internal.hpp).
 KEYPOSE_HOT_LOOP void velocity_row(const double* p, std::size_t width, std::size_t t, std::size_t h,
                                    double scale, double* out) {
-  // Four coordinates at a time held in registers across the taps (the sums run over k in the
-  // same order as the plain loop: the same numbers).
   std::size_t c = 0;
-  for (; c + 4 <= width; c += 4) {
-    double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
-    for (std::size_t k = 1; k <= h; ++k) {
-      const double* ahead = p + (t + k) * width + c;
-      const double* behind = p + (t - k) * width + c;
-      const double kk = static_cast<double>(k);
-      a0 += kk * (ahead[0] - behind[0]);
-      a1 += kk * (ahead[1] - behind[1]);
-      a2 += kk * (ahead[2] - behind[2]);
-      a3 += kk * (ahead[3] - behind[3]);
-    }
-    out[c] = a0 * scale;
-    out[c + 1] = a1 * scale;
-    out[c + 2] = a2 * scale;
-    out[c + 3] = a3 * scale;
-  }
-  for (; c < width; ++c) {
-    double a = 0.0;
-    for (std::size_t k = 1; k <= h; ++k) {
-      a += static_cast<double>(k) * (p[(t + k) * width + c] - p[(t - k) * width + c]);
-    }
-    out[c] = a * scale;
-  }
+  for (; c + 32 <= width; c += 32) velocity_slice<32>(p, width, t, h, scale, c, out);
+  for (; c + 16 <= width; c += 16) velocity_slice<16>(p, width, t, h, scale, c, out);
+  for (; c + 4 <= width; c += 4) velocity_slice<4>(p, width, t, h, scale, c, out);
+  for (; c < width; ++c) velocity_slice<1>(p, width, t, h, scale, c, out);
 }
 
 // Frames whose differentiation window [t − h, t + h] lies in the clip and holds only valid
@@ -79,6 +78,21 @@ KEYPOSE_HOT_LOOP void speeds(const double* v, const double* vc, std::size_t mark
   }
   for (std::size_t i = 0; i < markers; ++i) speed[i] = std::sqrt(speed[i]);
   for (std::size_t i = 0; i < markers; ++i) speed_local[i] = std::sqrt(speed_local[i]);
+}
+
+// Σ w_i x_i in four interleaved parts (i mod 4), then ((s0 + s1) + (s2 + s3)): a fixed order,
+// four independent chains of adds rather than one long one.
+double weighted_sum(const double* w, const double* x, std::size_t count) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  std::size_t i = 0;
+  for (; i + 4 <= count; i += 4) {
+    s0 += w[i] * x[i];
+    s1 += w[i + 1] * x[i + 1];
+    s2 += w[i + 2] * x[i + 2];
+    s3 += w[i + 3] * x[i + 3];
+  }
+  for (; i < count; ++i) s0 += w[i] * x[i];
+  return (s0 + s1) + (s2 + s3);
 }
 
 double sg_scale(double rate_hz, std::size_t h) {
@@ -215,10 +229,8 @@ Result find_pauses(const motion::Clip& clip, const Options& options) {
     double eg = 0.0, el = 0.0;
     if (options.form == EnergyForm::speed_sum) {
       speeds(vt, vc, markers, speed.data(), speed_local.data());
-      for (std::size_t i = 0; i < markers; ++i) {
-        eg += w[i] * speed[i];
-        el += w[i] * speed_local[i];
-      }
+      eg = weighted_sum(w.data(), speed.data(), markers);
+      el = weighted_sum(w.data(), speed_local.data(), markers);
     } else {
       double sg[3] = {0.0, 0.0, 0.0}, sl[3] = {0.0, 0.0, 0.0};
       for (std::size_t i = 0; i < markers; ++i) {

@@ -20,9 +20,12 @@ namespace {
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstRowMap = Eigen::Map<const RowMatrix>;
 
-// Frames per block of the covariance and the evaluation: a block of 60 markers (1 MB) stays in
-// the cache between the BLAS calls and the loops that follow them.
-constexpr std::size_t kBlockFrames = 512;
+// Frames per block of the evaluation: a block's poses and residuals (2 × 92 KB at 60 markers) stay
+// in the L2 cache between the loops over it.
+constexpr std::size_t kBlockFrames = 64;
+// Frames per rank-k update of the covariance: larger, so that the update's own traffic (reading
+// and writing the 3N × 3N sums) is small against its multiply-adds.
+constexpr std::size_t kCovarianceBlockFrames = 2048;
 
 blasint blas_int(std::size_t v) {
   assert(v <= static_cast<std::size_t>(std::numeric_limits<blasint>::max()));
@@ -63,7 +66,7 @@ PoseSpace parse_pose_space(const std::string& text) {
   throw OptionError("pose: must be world, relative or heading, got \"" + text + "\"");
 }
 
-std::vector<double> headings(const motion::Clip& clip) {
+KEYPOSE_HOT_LOOP std::vector<double> headings(const motion::Clip& clip) {
   const std::size_t frames = clip.frames();
   const std::size_t markers = clip.markers();
   std::vector<double> h(frames, 0.0);
@@ -88,14 +91,17 @@ std::vector<double> headings(const motion::Clip& clip) {
     for (std::size_t f = 0; f < frames; ++f) {
       const auto c = clip.centre(f);
       const auto p = clip.frame(f);
-      double a = 0.0, b = 0.0;
+      // Σ over the markers in four interleaved parts (m mod 4): four chains of adds, not one.
+      double as[4] = {}, bs[4] = {};
       for (std::size_t m = 0; m < markers; ++m) {
         const double qx = p[m * 3] - c[0], qz = p[m * 3 + 2] - c[2];
         const double rx = rp[m * 3] - rc[0], rz = rp[m * 3 + 2] - rc[2];
         if (!std::isfinite(qx) || !std::isfinite(qz)) continue;
-        a += rx * qx + rz * qz;
-        b += rx * qz - rz * qx;
+        as[m % 4] += rx * qx + rz * qz;
+        bs[m % 4] += rx * qz - rz * qx;
       }
+      const double a = (as[0] + as[1]) + (as[2] + as[3]);
+      const double b = (bs[0] + bs[1]) + (bs[2] + bs[3]);
       // R_y(α) with α = atan2(b, a) maps the frame onto the reference; its heading is −α.
       h[f] = (a == 0.0 && b == 0.0) ? (f > 0 ? h[f - 1] : 0.0) : -std::atan2(b, a);
     }
@@ -216,6 +222,38 @@ void to_world(const PoseFrames& poses, std::size_t frame, std::span<const double
   detail::PoseSource(poses).to_world(frame, pose.data(), world_out.data());
 }
 
+namespace {
+// Why a basis's sums are not finite: a frame with a missing coordinate, or (only with absurd
+// coordinates, ~1e300 m) finite values whose sum overflows.
+// Rows `frames[0 … rows)` of a basis's frames minus the shift s into block, their sum added to
+// sum (the loops of Basis::fit that are not BLAS).
+KEYPOSE_HOT_LOOP void shifted_rows(const detail::PoseSource& poses, const std::size_t* frames,
+                                   std::size_t rows, const double* shift, double* sum, double* block) {
+  const std::size_t n = poses.dims();
+  for (std::size_t i = 0; i < rows; ++i) {
+    double* out = block + i * n;
+    assert(frames[i] < poses.frames());
+    poses.row(frames[i], out);
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k] -= shift[k];
+      sum[k] += out[k];
+    }
+  }
+}
+
+[[noreturn]] void throw_non_finite(const detail::PoseSource& poses, const std::vector<std::size_t>& frames) {
+  std::vector<double> row(poses.dims());
+  for (std::size_t f : frames) {
+    poses.row(f, row.data());
+    for (double x : row) {
+      if (!std::isfinite(x)) throw InputError("a PCA basis frame holds a missing coordinate");
+    }
+  }
+  throw InputError("PCA: the coordinates are too large to add up (beyond 1e300)");
+}
+
+}  // namespace
+
 Basis Basis::fit(const PoseFrames& poses, const std::vector<std::size_t>& frames) {
   return fit(detail::PoseSource(poses), frames);
 }
@@ -238,21 +276,17 @@ Basis Basis::fit(const detail::PoseSource& poses, const std::vector<std::size_t>
   }
   for (double& x : shift) x /= static_cast<double>(sampled);
   std::vector<double> sum(n, 0.0), lower(n * n, 0.0);
-  std::vector<double> block(std::min(m, kBlockFrames) * n);
-  for (std::size_t at = 0; at < m; at += kBlockFrames) {
-    const std::size_t rows = std::min(kBlockFrames, m - at);
-    for (std::size_t i = 0; i < rows; ++i) {
-      double* out = block.data() + i * n;
-      assert(frames[at + i] < poses.frames());
-      poses.row(frames[at + i], out);
-      for (std::size_t k = 0; k < n; ++k) {
-        if (!std::isfinite(out[k])) throw InputError("a PCA basis frame holds a missing coordinate");
-        out[k] -= shift[k];
-        sum[k] += out[k];
-      }
-    }
+  std::vector<double> block(std::min(m, kCovarianceBlockFrames) * n);
+  for (std::size_t at = 0; at < m; at += kCovarianceBlockFrames) {
+    const std::size_t rows = std::min(kCovarianceBlockFrames, m - at);
+    shifted_rows(poses, frames.data() + at, rows, shift.data(), sum.data(), block.data());
     cblas_dsyrk(CblasRowMajor, CblasLower, CblasTrans, blas_int(n), blas_int(rows), 1.0,
                 block.data(), blas_int(n), 1.0, lower.data(), blas_int(n));
+  }
+  // A NaN or an infinity anywhere stays in its coordinate's sum: one check per coordinate, not a
+  // branch per value in the loop above (which would keep it from vectorising).
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(sum[k])) throw_non_finite(poses, frames);
   }
   std::vector<double> mean(n), offset(n);  // offset = x̄ − s
   for (std::size_t k = 0; k < n; ++k) {
@@ -343,29 +377,34 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
 namespace {
 
 // One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and P^l − P = W_dᵀ P^d − c
-// (eq. 11 minus the pose) into diff. The d dot products share one pass over c, four at a time
-// (D = the dimension when it is small enough to unroll, 0 for any d): the poses stream through
-// once, so this is bound by memory, not by the d·3N multiply-adds.
+// (eq. 11 minus the pose) into diff. The d dot products share one pass over c, eight partial sums
+// each (D = the dimension when it is small enough to unroll, 0 for any d), then added pairwise: a
+// fixed order, the same numbers on every machine.
+// Always inlined: it is compiled into each version of project_row (a call would reach one
+// portable build of it).
 template <std::size_t D>
-void project_row_fixed(const double* pose, const double* mean, const double* w, std::size_t n,
-                       std::size_t d, double* latent, double* diff) {
+[[gnu::always_inline]] inline void project_row_fixed(const double* pose, const double* mean,
+                                                     const double* w, std::size_t n, std::size_t d,
+                                                     double* latent, double* diff) {
   constexpr std::size_t kMax = D == 0 ? 1 : D;
   const std::size_t dims = D == 0 ? d : D;
   for (std::size_t k = 0; k < n; ++k) diff[k] = pose[k] - mean[k];  // c, for now
   for (std::size_t i0 = 0; i0 < dims; i0 += kMax) {
     const std::size_t count = std::min(kMax, dims - i0);
-    double s[kMax][4] = {};
+    double s[kMax][8] = {};
     std::size_t k = 0;
-    for (; k + 4 <= n; k += 4) {
+    for (; k + 8 <= n; k += 8) {
       for (std::size_t i = 0; i < count; ++i) {
         const double* wi = w + (i0 + i) * n + k;
-        for (std::size_t j = 0; j < 4; ++j) s[i][j] += wi[j] * diff[k + j];
+        for (std::size_t j = 0; j < 8; ++j) s[i][j] += wi[j] * diff[k + j];
       }
     }
     for (std::size_t i = 0; i < count; ++i) {
       double tail = 0.0;
       for (std::size_t kk = k; kk < n; ++kk) tail += w[(i0 + i) * n + kk] * diff[kk];
-      latent[i0 + i] = ((s[i][0] + s[i][1]) + (s[i][2] + s[i][3])) + tail;
+      const double* si = s[i];
+      latent[i0 + i] =
+          (((si[0] + si[1]) + (si[2] + si[3])) + ((si[4] + si[5]) + (si[6] + si[7]))) + tail;
     }
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -385,6 +424,21 @@ KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const 
     case 5: project_row_fixed<5>(pose, mean, w, n, d, latent, diff); break;
     default: project_row_fixed<0>(pose, mean, w, n, d, latent, diff); break;
   }
+}
+
+// x[0] + … + x[count − 1] as four interleaved partial sums (i mod 4), then ((s0 + s1) + (s2 + s3)):
+// a fixed order, four independent chains of adds.
+inline double sum_by_fours(const double* x, std::size_t count) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  std::size_t i = 0;
+  for (; i + 4 <= count; i += 4) {
+    s0 += x[i];
+    s1 += x[i + 1];
+    s2 += x[i + 2];
+    s3 += x[i + 3];
+  }
+  for (; i < count; ++i) s0 += x[i];
+  return (s0 + s1) + (s2 + s3);
 }
 
 // One basis to evaluate: what to fit it on and whether to keep its world reconstruction.
@@ -414,7 +468,8 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
     if (job.keep_reconstruction) r.reconstruction_m.resize(count * n);
   }
   const std::size_t block_rows = std::min(count, kBlockFrames);
-  std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers);
+  std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers),
+      coordinate_sq(n);
   for (std::size_t at = 0; at < count; at += kBlockFrames) {
     const std::size_t rows = std::min(kBlockFrames, count - at);
     for (std::size_t i = 0; i < rows; ++i) poses.row(at + i, pose_block.data() + i * n);
@@ -436,15 +491,17 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
           poses.to_world(f, recon.data(), r.reconstruction_m.data() + f * n);
         }
         if (!clip.valid(f)) continue;
-        // Squared distances first, then their roots in a loop of its own (it vectorises).
-        double total = 0.0, per_marker = 0.0;
+        // Squared distances first, then their roots in a loop of their own (it vectorises); each
+        // sum over the markers in four interleaved parts (m mod 4), not one chain of dependent
+        // adds, whose latency would bound the whole evaluation.
+        for (std::size_t k = 0; k < n; ++k) coordinate_sq[k] = diff[k] * diff[k];
         for (std::size_t m = 0; m < markers; ++m) {
-          const double* q = diff + m * 3;
-          squared[m] = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
-          total += squared[m];
+          const double* q = coordinate_sq.data() + m * 3;
+          squared[m] = (q[0] + q[1]) + q[2];
         }
+        const double total = sum_by_fours(squared.data(), markers);
         for (std::size_t m = 0; m < markers; ++m) squared[m] = std::sqrt(squared[m]);
-        for (std::size_t m = 0; m < markers; ++m) per_marker += squared[m];
+        const double per_marker = sum_by_fours(squared.data(), markers);
         r.errors.error_total_m += std::sqrt(total);
         job.marker_sum += per_marker;
         ++r.errors.frames;
