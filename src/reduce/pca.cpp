@@ -376,16 +376,18 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
 
 namespace {
 
-// One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and P^l − P = W_dᵀ P^d − c
-// (eq. 11 minus the pose) into diff. The d dot products share one pass over c, eight partial sums
-// each (D = the dimension when it is small enough to unroll, 0 for any d), then added pairwise: a
+// One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and the squares of
+// P^l − P = W_dᵀ P^d − c (eq. 11 minus the pose), coordinate by coordinate, into sq (all that
+// the errors need of it). The d dot products share one pass over c, eight partial sums each
+// (D = the dimension when it is small enough to unroll, 0 for any d), then added pairwise: a
 // fixed order, the same numbers on every machine.
 // Always inlined: it is compiled into each version of project_row (a call would reach one
 // portable build of it).
 template <std::size_t D>
 [[gnu::always_inline]] inline void project_row_fixed(const double* pose, const double* mean,
                                                      const double* w, std::size_t n, std::size_t d,
-                                                     double* latent, double* diff) {
+                                                     double* latent, double* sq) {
+  double* diff = sq;  // c first, then the residual's squares in its place
   constexpr std::size_t kMax = D == 0 ? 1 : D;
   const std::size_t dims = D == 0 ? d : D;
   for (std::size_t k = 0; k < n; ++k) diff[k] = pose[k] - mean[k];  // c, for now
@@ -410,19 +412,19 @@ template <std::size_t D>
   for (std::size_t k = 0; k < n; ++k) {
     double v = -diff[k];
     for (std::size_t i = 0; i < dims; ++i) v += latent[i] * w[i * n + k];
-    diff[k] = v;
+    diff[k] = v * v;
   }
 }
 
 KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const double* w,
-                                  std::size_t n, std::size_t d, double* latent, double* diff) {
+                                  std::size_t n, std::size_t d, double* latent, double* sq) {
   switch (d) {
-    case 1: project_row_fixed<1>(pose, mean, w, n, d, latent, diff); break;
-    case 2: project_row_fixed<2>(pose, mean, w, n, d, latent, diff); break;
-    case 3: project_row_fixed<3>(pose, mean, w, n, d, latent, diff); break;
-    case 4: project_row_fixed<4>(pose, mean, w, n, d, latent, diff); break;
-    case 5: project_row_fixed<5>(pose, mean, w, n, d, latent, diff); break;
-    default: project_row_fixed<0>(pose, mean, w, n, d, latent, diff); break;
+    case 1: project_row_fixed<1>(pose, mean, w, n, d, latent, sq); break;
+    case 2: project_row_fixed<2>(pose, mean, w, n, d, latent, sq); break;
+    case 3: project_row_fixed<3>(pose, mean, w, n, d, latent, sq); break;
+    case 4: project_row_fixed<4>(pose, mean, w, n, d, latent, sq); break;
+    case 5: project_row_fixed<5>(pose, mean, w, n, d, latent, sq); break;
+    default: project_row_fixed<0>(pose, mean, w, n, d, latent, sq); break;
   }
 }
 
@@ -468,8 +470,7 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
     if (job.keep_reconstruction) r.reconstruction_m.resize(count * n);
   }
   const std::size_t block_rows = std::min(count, kBlockFrames);
-  std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers),
-      coordinate_sq(n);
+  std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers);
   for (std::size_t at = 0; at < count; at += kBlockFrames) {
     const std::size_t rows = std::min(kBlockFrames, count - at);
     for (std::size_t i = 0; i < rows; ++i) poses.row(at + i, pose_block.data() + i * n);
@@ -485,7 +486,7 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
       }
       for (std::size_t i = 0; i < rows; ++i) {
         const std::size_t f = at + i;
-        const double* diff = block.data() + i * n;
+        const double* sq = block.data() + i * n;  // (P^l − P)², coordinate by coordinate
         if (job.keep_reconstruction) {
           basis.reconstruct({latent + i * dim, dim}, recon);
           poses.to_world(f, recon.data(), r.reconstruction_m.data() + f * n);
@@ -494,9 +495,8 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
         // Squared distances first, then their roots in a loop of their own (it vectorises); each
         // sum over the markers in four interleaved parts (m mod 4), not one chain of dependent
         // adds, whose latency would bound the whole evaluation.
-        for (std::size_t k = 0; k < n; ++k) coordinate_sq[k] = diff[k] * diff[k];
         for (std::size_t m = 0; m < markers; ++m) {
-          const double* q = coordinate_sq.data() + m * 3;
+          const double* q = sq + m * 3;
           squared[m] = (q[0] + q[1]) + q[2];
         }
         const double total = sum_by_fours(squared.data(), markers);
