@@ -65,8 +65,11 @@ Json file_facts(const fs::path& p) {
   const auto size = fs::file_size(p, ec);
   j["size"] = ec ? Json(nullptr) : Json(size);
   const auto t = fs::last_write_time(p, ec);
+  // Nanoseconds since the Unix epoch (the file clock's own epoch is the library's choice).
   j["mtime_ns"] = ec ? Json(nullptr)
-                     : Json(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
+                     : Json(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::file_clock::to_sys(t).time_since_epoch())
+                                .count());
   return j;
 }
 
@@ -270,7 +273,7 @@ std::string record_json(const ItemRecord& r) {
 }
 
 ItemRecord read_record(const std::string& path) {
-  const std::string text = detail::read_file(path);
+  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
   const Json j = Json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) throw InputError(path + ": not a JSON object (an item record)");
   ItemRecord r;

@@ -2,6 +2,7 @@
 // staging left by a killed run, jobs), merge, and the aggregation against hand-computed values.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -423,6 +424,17 @@ TEST_F(BatchRun, BrokenFileFailsTheOthersSucceedThenResumeForceAndChangedOptions
   }
   EXPECT_TRUE(fs::exists(out / "broken" / "item.json"));
   EXPECT_FALSE(fs::exists(out / "broken" / "result.json"));
+  // The inputs' times in item.json are Unix times (ns), what `stat` shows, not the file clock's.
+  {
+    const auto j = nlohmann::json::parse(test::read_text(out / "demo0" / "item.json"));
+    const auto& files = j["inputs"]["files"];
+    ASSERT_FALSE(files.empty());
+    struct stat st {};
+    const std::string path = files[0]["path"].get<std::string>();
+    ASSERT_EQ(::stat(path.c_str(), &st), 0) << path;
+    const std::int64_t stat_ns = static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+    EXPECT_EQ(files[0]["mtime_ns"].get<std::int64_t>(), stat_ns) << path;
+  }
   EXPECT_TRUE(fs::is_empty(out / ".keypose-batch")) << "staging is cleaned up";
   EXPECT_EQ(item_state(items[1], o), ItemState::finished);
   EXPECT_EQ(item_state(items[0], o), ItemState::failed);
