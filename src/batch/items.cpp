@@ -253,7 +253,7 @@ std::vector<Item> discover(const std::string& dir, const DiscoverOptions& option
 }
 
 std::vector<Item> read_manifest(const std::string& path) {
-  const std::string text = detail::read_file(path);
+  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
   const fs::path base = fs::absolute(fs::path(path)).parent_path();
   const auto resolve = [&](const std::string& p) -> std::string {
     if (p.empty()) return p;

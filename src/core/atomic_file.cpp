@@ -4,7 +4,6 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <system_error>
 
 #include "core/atomic_file_internal.hpp"
@@ -46,16 +45,35 @@ void write_file_atomically(const fs::path& target, std::string_view content) {
   }
 }
 
-std::string read_file(const fs::path& path) {
+namespace {
+[[noreturn]] void too_large(const fs::path& path, std::uint64_t size, const ReadLimit& limit) {
+  throw InputError(path.string() + ": " + (size == 0 ? std::string("more than ") : std::to_string(size) + " bytes, more than ") +
+                   "keypose reads in " + limit.what + " (" + std::to_string(limit.bytes / (1024 * 1024)) +
+                   " MiB; docs/formats.md, \"Limits\")");
+}
+}  // namespace
+
+std::string read_file(const fs::path& path, const ReadLimit& limit) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path.string() + ": no such file");
   if (fs::is_directory(path, ec)) throw InputError(path.string() + ": is a directory, not a file");
+  // The size first (nothing is allocated for a file past the limit); then at most limit + 1
+  // bytes are read, for what has no size up front (a pipe) or grew since.
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > limit.bytes) too_large(path, size, limit);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string out;
+  if (!ec) out.reserve(static_cast<std::size_t>(size));
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (out.size() + got > limit.bytes) too_large(path, 0, limit);
+    out.append(buf, got);
+  }
   if (in.bad()) throw InputError(path.string() + ": read error");
-  return ss.str();
+  return out;
 }
 
 }  // namespace keypose::detail

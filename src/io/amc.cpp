@@ -598,10 +598,10 @@ motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::s
     throw OptionError("rate_hz: the AMC frame rate must be in (0, 10000] Hz, got " +
                       keypose::detail::to_text(rate_hz));
   }
-  const std::string amc_text = keypose::detail::read_file(path);
+  const std::string amc_text = keypose::detail::read_file(path, keypose::detail::kMotionFileLimit);
   const fs::path asf_file = find_asf(fs::path(path), asf_path);
   const std::string asf_name = asf_file.string();
-  const std::string asf_text = keypose::detail::read_file(asf_file);
+  const std::string asf_text = keypose::detail::read_file(asf_file, keypose::detail::kSmallFileLimit);
   std::string_view asf_view(asf_text);
   if (asf_view.substr(0, 3) == "\xEF\xBB\xBF") asf_view.remove_prefix(3);
   Skeleton sk = AsfParser(asf_view, asf_name).parse();

@@ -393,7 +393,7 @@ struct UnitGuess {
 }  // namespace
 
 motion::RawMotion read_bvh(const std::string& path) {
-  const std::string text = keypose::detail::read_file(path);
+  const std::string text = keypose::detail::read_file(path, keypose::detail::kMotionFileLimit);
   std::string_view view(text);
   if (view.substr(0, 3) == "\xEF\xBB\xBF") view.remove_prefix(3);  // UTF-8 byte-order mark
 

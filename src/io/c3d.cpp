@@ -1309,7 +1309,7 @@ void check_writable(const std::string& path, const motion::RawMotion& m) {
 }  // namespace
 
 motion::RawMotion read_c3d(const std::string& path) {
-  const std::string data = detail::read_file(path);
+  const std::string data = detail::read_file(path, detail::kMotionFileLimit);
   return Reader(path, data).read();
 }
 

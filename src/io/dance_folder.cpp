@@ -51,7 +51,7 @@ namespace {
 const char* type_name(const json& j) { return j.type_name(); }
 
 json parse_json_file(const fs::path& path) {
-  const std::string text = detail::read_file(path);
+  const std::string text = detail::read_file(path, detail::kDanceJsonLimit);
   if (text.empty()) throw InputError(path.string() + ": file is empty, expected a JSON object");
   try {
     return json::parse(text);

@@ -602,7 +602,7 @@ double rate_from_times(const std::vector<double>& t) {
 }  // namespace
 
 motion::RawMotion read_trc(const std::string& path) {
-  const std::string text = keypose::detail::read_file(path);
+  const std::string text = keypose::detail::read_file(path, keypose::detail::kMotionFileLimit);
   return TrcReader(path, text).read();
 }
 
@@ -676,7 +676,7 @@ void write_csv(const std::string& path, const motion::RawMotion& m) {
 }
 
 motion::RawMotion read_csv(const std::string& path, double rate_hz) {
-  const std::string text = keypose::detail::read_file(path);
+  const std::string text = keypose::detail::read_file(path, keypose::detail::kMotionFileLimit);
   TextLines lines(text);
   std::string_view line;
   if (!lines.next(line)) throw InputError(path + ": the file is empty, expected a CSV header");

@@ -22,7 +22,7 @@ std::string trim(const std::string& s) {
 
 std::vector<double> read_weights(const std::string& path, const std::vector<std::string>& names,
                                  double default_weight) {
-  const std::string text = detail::read_file(path);
+  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
   std::unordered_map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < names.size(); ++i) index.emplace(names[i], i);
   std::vector<double> w(names.size(), default_weight);

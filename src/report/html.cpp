@@ -159,7 +159,7 @@ ordered_json audio_json(const pipeline::AnalyzeResult& r, ReportAudio mode, Spli
     if (ext == ".wav" || ext == ".wave" || ext == ".aif" || ext == ".aiff" || ext == ".flac") {
       mp3 = audio::encode_mp3(r.audio.path);
     }
-    const std::string bytes = mp3 ? std::move(*mp3) : ::keypose::detail::read_file(r.audio.path);
+    const std::string bytes = mp3 ? std::move(*mp3) : ::keypose::detail::read_file(r.audio.path, ::keypose::detail::kSongFileLimit);
     src = splices.hold("data:" + (mp3 ? std::string("audio/mpeg") : audio_mime(r.audio.path)) +
                        ";base64," + ::keypose::detail::base64_encode(bytes));
     embedded = mp3 ? "MP3 made from the song" : "the song file as it is";

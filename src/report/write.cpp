@@ -320,7 +320,7 @@ std::vector<std::string> write_analysis(const pipeline::AnalyzeResult& r, const 
   if (options.html) {
     files.emplace_back("report.html", report_html(r, options.html_options));
     if (options.html_options.audio == ReportAudio::link && !r.audio.path.empty()) {
-      files.emplace_back(linked_song_name(r), detail::read_file(r.audio.path));
+      files.emplace_back(linked_song_name(r), detail::read_file(r.audio.path, detail::kSongFileLimit));
     }
   }
   if (options.svg_figures) {

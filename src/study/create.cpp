@@ -137,7 +137,7 @@ Json read_data_block(const fs::path& html) {
   if (!fs::exists(html, ec)) {
     throw InputError(file + ": no such file (analyse with `keypose analyze … --report html`)");
   }
-  const std::string page = ::keypose::detail::read_file(html);
+  const std::string page = ::keypose::detail::read_file(html, ::keypose::detail::kPageLimit);
   const std::size_t open = page.find(kDataOpen);
   if (open == std::string::npos) {
     throw InputError(file +
@@ -300,7 +300,7 @@ Song read_song(const Checker& c, const fs::path& dir, const std::string& src) {
   }
   song.extension = lower(fs::path(src).extension().string());
   if (song.extension.empty()) song.extension = ".bin";
-  song.bytes = ::keypose::detail::read_file(file);
+  song.bytes = ::keypose::detail::read_file(file, ::keypose::detail::kSongFileLimit);
   return song;
 }
 

@@ -9,18 +9,17 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <string_view>
 #include <thread>
 #include <utility>
 #include <vector>
 
 #include "core/markup_internal.hpp"
+#include "core/atomic_file_internal.hpp"
 #include "keypose/error.hpp"
 #include "report/assets_internal.hpp"
 #include "study/token_internal.hpp"
@@ -50,15 +49,6 @@ bool same_secret(std::string_view a, std::string_view b) {
                                   static_cast<unsigned char>(b.empty() ? 0 : b[i % b.size()]));
   }
   return diff == 0U;
-}
-
-std::string read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": read error");
-  return s.str();
 }
 
 std::string mime_of(const std::string& name) {
@@ -97,7 +87,7 @@ std::string song_name_of(const Dance& dance) {
 
 std::unique_ptr<const DanceMedia> load_dance(const Study& study, const Dance& dance) {
   const std::string path = study_file(study, dance.player);
-  const Json player = Json::parse(read_whole_file(path), nullptr, false);
+  const Json player = Json::parse(::keypose::detail::read_file(path, ::keypose::detail::kPlayerFileLimit), nullptr, false);
   if (player.is_discarded() || !player.is_object())
     throw InputError(path + ": not a JSON object (PlayerData)");
   auto owned = std::make_unique<DanceMedia>();
@@ -137,7 +127,7 @@ std::unique_ptr<const DanceMedia> load_dance(const Study& study, const Dance& da
     const std::string name = Json(m.song_name).dump();  // quoted and escaped
     m.audio_text += "\"src\":\"/media/" + name.substr(1, name.size() - 2) + "?token=";
     const std::string song_path = study_file(study, *dance.song);
-    m.song_bytes = read_whole_file(song_path);
+    m.song_bytes = ::keypose::detail::read_file(song_path, ::keypose::detail::kSongFileLimit);
     m.song_mime = mime_of(m.song_name);
   }
   return owned;

@@ -81,7 +81,7 @@ std::string study_file(const Study& study, const std::string& relative) {
 Study read_study(const std::string& path_string) {
   const fs::path path = fs::absolute(fs::path(path_string)).lexically_normal();
   const std::string file = path.string();
-  const ordered_json doc = detail::parse_document(file, ::keypose::detail::read_file(path));
+  const ordered_json doc = detail::parse_document(file, ::keypose::detail::read_file(path, ::keypose::detail::kSmallFileLimit));
   const detail::Checker c(file);
   if (!doc.is_object()) c.expected("", "a JSON object (STUDY.json)", doc);
 
