@@ -1,9 +1,11 @@
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <string_view>
 #include <system_error>
 
 #include "core/atomic_file_internal.hpp"
@@ -13,11 +15,55 @@ namespace keypose::detail {
 
 namespace fs = std::filesystem;
 
+namespace {
+constexpr std::string_view kTemporaryTag = ".keypose-tmp@";
+
+const std::string& host_name() {
+  static const std::string host = [] {
+    char buf[256] = {};
+    if (::gethostname(buf, sizeof buf - 1) != 0) return std::string("unknown-host");
+    return std::string(buf);
+  }();
+  return host;
+}
+
+// "NAME.keypose-tmp@" + host + "@" + pid: this process's temporaries of NAME begin so.
+std::string temporary_prefix(const fs::path& target) {
+  return target.filename().string() + std::string(kTemporaryTag) + host_name() + "@" +
+         std::to_string(::getpid());
+}
+
+// Removes the temporaries of `target` (files or folders beside it) made on this host by
+// processes that no longer run. Another host's (a shared filesystem) are never touched.
+void remove_stale_temporaries(const fs::path& target) {
+  const std::string lead = target.filename().string() + std::string(kTemporaryTag) + host_name() + "@";
+  std::error_code ec;
+  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.compare(0, lead.size(), lead) != 0) continue;
+    const std::string rest = name.substr(lead.size());        // PID, or PID-N
+    const std::string pid = rest.substr(0, rest.find('-'));
+    if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long p = std::stol(pid);
+    if (p == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(p), 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove_all(it->path(), ignored);
+    }
+  }
+}
+}  // namespace
+
 fs::path temporary_sibling(const fs::path& target) {
   static std::atomic<unsigned> counter{0};
-  fs::path name = target.filename();
-  name += ".keypose-tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  return target.parent_path() / name;
+  remove_stale_temporaries(target);
+  return target.parent_path() / (temporary_prefix(target) + "-" + std::to_string(counter++));
+}
+
+fs::path staging_sibling(const fs::path& target) {
+  remove_stale_temporaries(target);
+  return target.parent_path() / temporary_prefix(target);
 }
 
 void write_file_atomically(const fs::path& target, std::string_view content) {

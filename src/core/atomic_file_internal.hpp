@@ -9,8 +9,15 @@
 
 namespace keypose::detail {
 
-/// A temporary name in the same directory as `target` (same filesystem, so rename is atomic).
+/// A temporary name in the same directory as `target` (same filesystem, so rename is atomic):
+/// `NAME.keypose-tmp@HOST@PID-N`. Temporaries of `target` left by a process of this host that is
+/// gone (killed while writing) are removed first: a killed run leaves litter only until the
+/// next write of the same output.
 std::filesystem::path temporary_sibling(const std::filesystem::path& target);
+
+/// A staging folder's name for `target` (a folder written whole, then renamed):
+/// `NAME.keypose-tmp@HOST@PID`, after removing those of gone processes of this host, as above.
+std::filesystem::path staging_sibling(const std::filesystem::path& target);
 
 /// Writes `content` to `target` atomically. Throws InputError naming the path on failure.
 void write_file_atomically(const std::filesystem::path& target, std::string_view content);

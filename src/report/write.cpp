@@ -1,7 +1,5 @@
 #include "keypose/report/write.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -266,7 +264,7 @@ std::vector<std::string> write_files(const std::string& out_dir_string,
   fs::create_directories(parent, ec);
   if (ec) throw InputError(parent.string() + ": cannot create folder: " + ec.message());
 
-  fs::path staging = parent / (out_dir.filename().string() + ".keypose-tmp-" + std::to_string(::getpid()));
+  const fs::path staging = detail::staging_sibling(out_dir);
   fs::remove_all(staging, ec);
   fs::create_directory(staging, ec);
   if (ec) throw InputError(staging.string() + ": cannot create a staging folder: " + ec.message());

@@ -1,5 +1,4 @@
 // `keypose study create`: STUDY.json and the dances' player data from analysis folders.
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -431,8 +430,8 @@ class Staging {
  public:
   Staging(const fs::path& folder, const std::string& out_name) {
     static std::atomic<unsigned> counter{0};
-    path_ = folder / ("." + out_name + ".keypose-tmp-" + std::to_string(::getpid()) + "-" +
-                      std::to_string(counter++));
+    path_ = ::keypose::detail::staging_sibling(folder / ("." + out_name));
+    path_ += "-" + std::to_string(counter++);
     std::error_code ec;
     fs::remove_all(path_, ec);
     fs::create_directories(path_ / kDancesFolder, ec);
