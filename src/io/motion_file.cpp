@@ -160,12 +160,20 @@ std::string describe_json(const motion::RawMotion& m) {
     static_cast<std::vector<ordered_json::object_t::value_type>&>(gap_entries)
         .emplace_back(std::move(key), missing);
   }
+  // A fact given twice keeps one key, its values joined by "; " (found through a hash map, as
+  // the gaps above: a reader may give thousands).
   ordered_json facts = ordered_json::object();
+  auto& fact_entries =
+      static_cast<std::vector<ordered_json::object_t::value_type>&>(facts.get_ref<ordered_json::object_t&>());
+  std::unordered_map<std::string, std::size_t> fact_at;
   for (const auto& [k, v] : m.facts) {
-    if (facts.contains(k)) {
-      facts[k] = facts[k].get<std::string>() + "; " + v;
+    const auto [it, added] = fact_at.try_emplace(k, fact_entries.size());
+    if (added) {
+      fact_entries.emplace_back(k, v);
     } else {
-      facts[k] = v;
+      auto& joined = fact_entries[it->second].second.get_ref<std::string&>();
+      joined += "; ";
+      joined += v;
     }
   }
   auto names_of = [&](const auto& indices) {

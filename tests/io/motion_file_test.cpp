@@ -149,9 +149,9 @@ TEST(MotionFile, DescribeJsonTellsWhatTheFileHolds) {
 }
 
 // Repeated names keep one gap entry each, in file order, the later ones suffixed; a name that
-// looks like a suffixed one is not confused with it. Thousands of repeats (found by the C3D
+// looks like a suffixed one is not confused with it. A repeated fact joins its values. Thousands of repeats (found by the C3D
 // fuzzer: 5 889 points of one name took seconds) are answered in linear time.
-TEST(MotionFile, DescribeJsonKeepsEveryRepeatedName) {
+TEST(MotionFile, DescribeJsonKeepsEveryRepeatedNameAndFact) {
   TempDir tmp;
   write_text(tmp / "small.trc", kSmallTrc);
   motion::RawMotion m = read_motion((tmp / "small.trc").string());
@@ -162,6 +162,14 @@ TEST(MotionFile, DescribeJsonKeepsEveryRepeatedName) {
   EXPECT_EQ(keys, (std::vector<std::string>{"A", "A (2)", "A (2) (2)"}));
   EXPECT_EQ(j["gaps"]["A (2)"], 2) << "the second A is marker B's column";
   EXPECT_EQ(j["gaps"]["A (2) (2)"], 4);
+
+  // A fact given twice: one key, in its first place, the values joined.
+  m.facts = {{"a", "1"}, {"b", "2"}, {"a", "3"}};
+  const auto f = nlohmann::ordered_json::parse(describe_json(m))["facts"];
+  std::vector<std::string> fact_keys;
+  for (const auto& [k, v] : f.items()) fact_keys.push_back(k);
+  EXPECT_EQ(fact_keys, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(f["a"], "1; 3");
 
   constexpr std::size_t kMany = 20000;
   m.names.assign(kMany, "same");
