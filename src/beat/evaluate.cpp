@@ -24,16 +24,22 @@ namespace {
 
 /// Beats are quantised to this many bins per second for the P-score (McKinney's 10 ms).
 constexpr double kPScoreBinsPerSecond = 100.0;
+// No recording is longer (≈ 31.7 years): a time past this is not a beat time, and the measures'
+// integer bins (P-score: 10 ms) of such times would not fit their integers (found by fuzzing).
+constexpr double kMaxBeatTimeS = 1e9;
 
-/// The shortest text that reads back as `v`.
-
-/// Throws InputError unless `beats` is finite and never decreases (equal times are allowed, as
-/// mir_eval allows them).
+/// Throws InputError unless `beats` is finite, within ±kMaxBeatTimeS and never decreases (equal
+/// times are allowed, as mir_eval allows them).
 void check_beats(const std::vector<double>& beats, const char* which) {
   for (std::size_t i = 0; i < beats.size(); ++i) {
     if (!std::isfinite(beats[i])) {
       throw InputError(std::string(which) + " beats: beat " + std::to_string(i) +
                        " is not a finite time: " + keypose::detail::to_text(beats[i]));
+    }
+    if (std::abs(beats[i]) > kMaxBeatTimeS) {
+      throw InputError(std::string(which) + " beats: beat " + std::to_string(i) + " at " +
+                       keypose::detail::to_text(beats[i]) +
+                       " s is beyond any recording (|t| ≤ 1e9 s)");
     }
     if (i > 0 && beats[i] < beats[i - 1]) {
       throw InputError(std::string(which) + " beats: times must not decrease, beat " +
@@ -320,6 +326,8 @@ std::vector<double> read_beat_annotations(const std::string& path) {
     }
     if (!std::isfinite(t))
       fail("expected a finite beat time in seconds, found \"" + std::string(field) + "\"");
+    if (std::abs(t) > kMaxBeatTimeS)
+      fail("the beat time " + std::string(field) + " s is beyond any recording (|t| ≤ 1e9 s)");
     if (!beats.empty() && t < beats.back()) {
       fail("beat times must not decrease: " + std::string(field) + " s follows " +
            keypose::detail::to_text(beats.back()) + " s");

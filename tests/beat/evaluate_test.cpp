@@ -249,6 +249,10 @@ TEST(EvalMeasures, UnsortedOrNonFiniteBeatsAreInputErrors) {
   EXPECT_THROW(evaluate_beats({6.0}, {7.0, 6.5}), InputError);
   EXPECT_THROW(evaluate_beats({6.0, std::numeric_limits<double>::quiet_NaN()}, {6.0}), InputError);
   EXPECT_THROW(evaluate_beats({6.0}, {std::numeric_limits<double>::infinity()}), InputError);
+  // FuzzRegression: a time past any recording (its P-score bin overflowed a long long).
+  EXPECT_THAT([] { evaluate_beats({6.0, 1.01e134}, {6.0, 7.0}); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("reference beats: beat 1 at 1.01e+134 s is beyond any recording")));
+  EXPECT_NO_THROW(evaluate_beats({6.0, 1e9}, {6.0, 7.0}));
   // Equal times are allowed (as in mir_eval).
   EXPECT_NO_THROW(evaluate_beats({6.0, 6.0, 6.5}, {6.0, 6.5, 6.5}));
 }
@@ -332,6 +336,8 @@ TEST(EvalReader, BadLinesAreInputErrorsNamingFileAndLine) {
       {"0.5\r\n1.0x 2\r\n", "line 2", "\"1.0x\""},
       {"# c\n0.5\nnan\n", "line 3", "\"nan\""},
       {"1.0\n0.5\n", "line 2", "must not decrease"},
+      // FuzzRegression (beat_annotations): 10 followed by 160 nines.
+      {"0.\n1400\n1e140\n", "line 3", "the beat time 1e140 s is beyond any recording"},
   };
   for (const auto& c : cases) {
     const fs::path p = tmp / "bad.beats";
