@@ -66,26 +66,56 @@ PoseSpace parse_pose_space(const std::string& text) {
   throw OptionError("pose: must be world, relative or heading, got \"" + text + "\"");
 }
 
-KEYPOSE_HOT_LOOP std::vector<double> headings(const motion::Clip& clip) {
+namespace {
+// The heading of every frame into h (unwrapped), and, when `turn` is given, cos and sin of its
+// opposite (the rotation that takes the frame's heading off) as the unit vector of the fit
+// itself: no trigonometric call per frame. A frame whose heading is undefined (hips on top of
+// each other; no marker to compare) keeps the one before it (0 for the first).
+KEYPOSE_HOT_LOOP void heading_frames(const motion::Clip& clip, std::vector<double>& h,
+                                     std::vector<double>* turn_cos, std::vector<double>* turn_sin) {
   const std::size_t frames = clip.frames();
   const std::size_t markers = clip.markers();
-  std::vector<double> h(frames, 0.0);
-  if (frames == 0) return h;
+  h.assign(frames, 0.0);
+  if (turn_cos != nullptr) {
+    turn_cos->assign(frames, 1.0);
+    turn_sin->assign(frames, 0.0);
+  }
+  if (frames == 0) return;
+  // y, x of the heading's opposite direction: h = atan2(−y, x) = −atan2(y, x).
+  auto set = [&](std::size_t f, double x, double y) {
+    if (x == 0.0 && y == 0.0) {
+      if (f > 0) {
+        h[f] = h[f - 1];
+        if (turn_cos != nullptr) {
+          (*turn_cos)[f] = (*turn_cos)[f - 1];
+          (*turn_sin)[f] = (*turn_sin)[f - 1];
+        }
+      }
+      return;
+    }
+    h[f] = -std::atan2(y, x);
+    if (turn_cos != nullptr) {
+      const double r = std::hypot(x, y);
+      (*turn_cos)[f] = x / r;
+      (*turn_sin)[f] = y / r;
+    }
+  };
   if (const auto& pair = clip.heading_pair()) {
     for (std::size_t f = 0; f < frames; ++f) {
       const auto p = clip.frame(f);
-      // right − left across the hips; facing = up × right = (r_z, 0, −r_x).
+      // right − left across the hips; facing = up × right = (r_z, 0, −r_x); its heading is
+      // atan2(f_x, f_z), so the opposite turn is (f_z, −f_x).
       const double rx = p[(*pair)[1] * 3] - p[(*pair)[0] * 3];
       const double rz = p[(*pair)[1] * 3 + 2] - p[(*pair)[0] * 3 + 2];
       const double fx = rz, fz = -rx;
-      h[f] = (fx == 0.0 && fz == 0.0) ? (f > 0 ? h[f - 1] : 0.0) : std::atan2(fx, fz);
+      set(f, fz, -fx);
     }
   } else {
     // 2-D Kabsch against the first valid frame: the rotation about y that best maps each
     // frame's root-relative floor layout onto the reference one.
     std::size_t ref = 0;
     while (ref < frames && !clip.valid(ref)) ++ref;
-    if (ref == frames) return h;
+    if (ref == frames) return;
     const auto rc = clip.centre(ref);
     const auto rp = clip.frame(ref);
     for (std::size_t f = 0; f < frames; ++f) {
@@ -102,11 +132,18 @@ KEYPOSE_HOT_LOOP std::vector<double> headings(const motion::Clip& clip) {
       }
       const double a = (as[0] + as[1]) + (as[2] + as[3]);
       const double b = (bs[0] + bs[1]) + (bs[2] + bs[3]);
-      // R_y(α) with α = atan2(b, a) maps the frame onto the reference; its heading is −α.
-      h[f] = (a == 0.0 && b == 0.0) ? (f > 0 ? h[f - 1] : 0.0) : -std::atan2(b, a);
+      // R_y(α) with α = atan2(b, a) maps the frame onto the reference: its heading is −α, and
+      // (cos α, sin α) = (a, b) / |(a, b)| is the turn that takes it off.
+      set(f, a, b);
     }
   }
   unwrap(h);
+}
+}  // namespace
+
+std::vector<double> headings(const motion::Clip& clip) {
+  std::vector<double> h;
+  heading_frames(clip, h, nullptr, nullptr);
   return h;
 }
 
@@ -116,15 +153,7 @@ class detail::PoseSource {
  public:
   PoseSource(const motion::Clip& clip, PoseSpace space)
       : clip_(&clip), space_(space), frames_(clip.frames()), dims_(clip.markers() * 3) {
-    if (space == PoseSpace::heading) {
-      heading_ = headings(clip);
-      cos_.resize(frames_);
-      sin_.resize(frames_);
-      for (std::size_t f = 0; f < frames_; ++f) {
-        cos_[f] = std::cos(-heading_[f]);
-        sin_[f] = std::sin(-heading_[f]);
-      }
-    }
+    if (space == PoseSpace::heading) heading_frames(clip, heading_, &cos_, &sin_);
   }
   explicit PoseSource(const PoseFrames& stored)
       : stored_(&stored), space_(stored.space), frames_(stored.frames), dims_(stored.dims) {}
