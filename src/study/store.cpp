@@ -122,10 +122,19 @@ class Statement {
     fail("executing a query");
   }
 
+  /// Column i as text. Everything keypose stores is UTF-8 (record_vote checks it); text that is
+  /// not was written by something else, and is refused rather than passed on to the JSON, CSV
+  /// and tables made from it.
   std::string text(int i) const {
     const auto* p = sqlite3_column_text(stmt_, i);
     if (p == nullptr) return {};
-    return {reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(stmt_, i))};
+    std::string t(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(stmt_, i)));
+    if (!utf8_length(t)) {
+      const char* column = sqlite3_column_name(stmt_, i);
+      throw InputError(path_.string() + ": column " + (column != nullptr ? column : "?") +
+                       " holds text that is not valid UTF-8 (or holds a NUL): not written by keypose");
+    }
+    return t;
   }
   std::optional<std::string> optional_text(int i) const {
     if (sqlite3_column_type(stmt_, i) == SQLITE_NULL) return std::nullopt;

@@ -364,6 +364,24 @@ TEST(Store, MalformedVotesAreClearErrors) {
 // twice. Every vote is recorded exactly once, the numbers are 0 … 7.
 // SQLite failing on a call (a trigger here, as a full disk or an I/O error would) is a
 // StoreError naming the database with SQLite's code; the vote's transaction is rolled back.
+// FuzzRegression (study_db): text the Store did not write — bytes that are not UTF-8, put in by
+// another program — is an InputError naming the database and the column, not an exception from
+// the JSON made of it later (`keypose study results --format json` ended in std::terminate).
+TEST(Store, TextThatIsNotUtf8IsAnInputErrorNamingTheColumn) {
+  test::TempDir dir;
+  const fs::path db = dir / "votes.sqlite";
+  {
+    Store store(db, kStudy);
+    const Participant p = store.add_participant();
+    ASSERT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
+  }
+  raw_sql(db, "UPDATE votes SET dance_id = CAST(X'9B64' AS TEXT)");
+  const Store store(db, kStudy, OpenMode::existing);
+  const std::string e = input_error([&] { (void)store.all_votes(); });
+  EXPECT_THAT(e, HasSubstr(db.string()));
+  EXPECT_THAT(e, HasSubstr("column dance_id holds text that is not valid UTF-8"));
+}
+
 TEST(Store, ADatabaseFailureIsAStoreErrorAndNothingIsStored) {
   test::TempDir dir;
   const fs::path path = dir / "votes.sqlite";
