@@ -1,6 +1,7 @@
 #include "keypose/batch/items.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -306,6 +307,20 @@ std::vector<Item> read_manifest(const std::string& path) {
       const auto it = col.find(c);
       return it == col.end() ? std::string() : trim(fields[it->second]);
     };
+    // A path holds no control character: a NUL cannot be in one at all, and line breaks (which
+    // a quoted field could carry) would not survive the manifest's own line endings.
+    for (const char* c : {"motion", "audio", "asf"}) {
+      const std::string v = get(c);
+      const auto bad = std::find_if(v.begin(), v.end(), [](char ch) {
+        return static_cast<unsigned char>(ch) < 0x20 && ch != '\t';
+      });
+      if (bad != v.end()) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned>(static_cast<unsigned char>(*bad)));
+        throw InputError(where + ": the " + c + " field holds a control character (byte " + hex +
+                         "): not a path");
+      }
+    }
     Item item;
     item.origin = where;
     item.motion = resolve(get("motion"));

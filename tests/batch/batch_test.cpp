@@ -208,6 +208,14 @@ TEST(BatchManifest, EveryErrorNamesTheFileAndLine) {
   EXPECT_THAT(err("name,motion\na,\n"), HasSubstr(f + ":2: the motion field is empty"));
   EXPECT_THAT(err("name,motion\na,\"x.c3d\n"), HasSubstr(f + ":2: a quoted field is not closed"));
   EXPECT_THAT(err("# only a comment\n"), HasSubstr(f + ": empty manifest"));
+  // FuzzRegression (manifest): a line break inside a quoted path lost its CR when the manifest
+  // was written and read again; control characters are not paths.
+  EXPECT_THAT(err("name,motion\na,\"x\r\r\ny.c3d\"\n"),
+              HasSubstr(f + ":2: the motion field holds a control character (byte 0x0D): not a path"));
+  EXPECT_THAT(err(std::string("motion,audio\nx.c3d,s\0ng.wav\n", 28)),
+              HasSubstr(f + ":2: the audio field holds a control character (byte 0x00)"));
+  write_text(m, "motion\n\"a\tb.c3d\"\n");  // a tab is a character of some paths
+  EXPECT_NO_THROW(read_manifest(f));
   EXPECT_THAT(error_of([&] { read_manifest((tmp / "missing.csv").string()); }), HasSubstr("missing.csv: no such file"));
 }
 
