@@ -34,6 +34,9 @@ namespace keypose::beat {
 namespace {
 
 constexpr double kMaxBpmLimit = 400.0;
+// Songs recorded below the onset function's lowest rate are analysed resampled to this rate.
+constexpr double kLowestNativeRateHz = 4000.0;
+constexpr double kLowRateAnalysisHz = 8000.0;
 /// The shortest period searched must span at least this many onset values, so that the
 /// autocorrelation has a lag on each side of its peak.
 constexpr double kMinPeriodValues = 2.0;
@@ -688,7 +691,20 @@ BeatResult track_signal(std::span<const float> mono, double rate_hz, const Track
 
 BeatResult track_file(const std::string& path, const TrackOptions& options) {
   options.validate();
-  audio::Decoder decoder(path, options.onset.analysis_rate_hz);
+  // A song recorded below the lowest analysis rate (4 kHz) is analysed resampled to 8 kHz, as
+  // if analysis_rate_hz had been set; the song itself is untouched (found by fuzzing: the
+  // onset function refused the file's own rate with an error about an option).
+  std::string low_rate_warning;
+  double target_hz = options.onset.analysis_rate_hz;
+  if (target_hz == 0.0) {
+    const double native_hz = audio::probe(path).rate_hz;
+    if (native_hz < kLowestNativeRateHz) {
+      target_hz = kLowRateAnalysisHz;
+      low_rate_warning = path + ": sample rate " + keypose::detail::to_text(native_hz) +
+                         " Hz is below the 4000 Hz the beat tracker analyses; analysed resampled to 8000 Hz";
+    }
+  }
+  audio::Decoder decoder(path, target_hz);
   const double analysis_rate_hz = decoder.rate_hz();
   detail::OnsetStream stream(options.onset, analysis_rate_hz);
   // Decoding (and resampling) runs on its own thread, the onset function on this one: the two
@@ -725,7 +741,9 @@ BeatResult track_file(const std::string& path, const TrackOptions& options) {
   const double value_rate_hz = stream.value_rate_hz();
   const double start_s = stream.time_offset_s();
   std::vector<float> onset = stream.finish();
-  return track(std::move(onset), value_rate_hz, start_s, duration_s, options);
+  BeatResult r = track(std::move(onset), value_rate_hz, start_s, duration_s, options);
+  if (!low_rate_warning.empty()) r.warnings.insert(r.warnings.begin(), low_rate_warning);
+  return r;
 }
 
 }  // namespace keypose::beat

@@ -142,6 +142,23 @@ TEST(TrackTest, HalfSecondFileGivesNoBeatsAndAWarning) {
   EXPECT_NEAR(r.duration_s, 0.5, 1e-9);
 }
 
+// FuzzRegression (audio): a song recorded below 4 kHz was refused with an error about an option
+// the user had not set; it is analysed resampled to 8 kHz, with a warning naming the file.
+TEST(TrackTest, ASongBelowFourKilohertzIsAnalysedResampled) {
+  test::TempDir dir;
+  const auto path = dir / "low.wav";
+  constexpr double kLowHz = 3000.0;
+  std::vector<double> clicks;
+  const std::vector<float> x = test::click_track(120.0, 0.25, 20.0, kLowHz, &clicks);
+  test::write_sound(path, x, 1, static_cast<int>(kLowHz), SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const BeatResult r = track_file(path.string());
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find(path.string() + ": sample rate 3000 Hz is below the 4000 Hz"), std::string::npos)
+      << r.warnings[0];
+  EXPECT_NEAR(r.tempo_bpm, 120.0, kTempoToleranceBpm);
+  EXPECT_NEAR(r.duration_s, 20.0, 0.01);
+}
+
 TEST(TrackTest, SingleClickHasNoPeriod) {
   std::vector<float> x(static_cast<std::size_t>(10.0 * kRateHz), 0.0f);
   test::add_click(x, 3.1, kRateHz);
