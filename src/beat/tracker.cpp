@@ -695,16 +695,12 @@ BeatResult track_file(const std::string& path, const TrackOptions& options) {
   // if analysis_rate_hz had been set; the song itself is untouched (found by fuzzing: the
   // onset function refused the file's own rate with an error about an option).
   std::string low_rate_warning;
-  double target_hz = options.onset.analysis_rate_hz;
-  if (target_hz == 0.0) {
-    const double native_hz = audio::probe(path).rate_hz;
-    if (native_hz < kLowestNativeRateHz) {
-      target_hz = kLowRateAnalysisHz;
-      low_rate_warning = path + ": sample rate " + keypose::detail::to_text(native_hz) +
-                         " Hz is below the 4000 Hz the beat tracker analyses; analysed resampled to 8000 Hz";
-    }
+  audio::Decoder decoder(path, options.onset.analysis_rate_hz);
+  if (options.onset.analysis_rate_hz == 0.0 && decoder.info().rate_hz < kLowestNativeRateHz) {
+    low_rate_warning = path + ": sample rate " + keypose::detail::to_text(decoder.info().rate_hz) +
+                       " Hz is below the 4000 Hz the beat tracker analyses; analysed resampled to 8000 Hz";
+    decoder = audio::Decoder(path, kLowRateAnalysisHz);
   }
-  audio::Decoder decoder(path, target_hz);
   const double analysis_rate_hz = decoder.rate_hz();
   detail::OnsetStream stream(options.onset, analysis_rate_hz);
   // Decoding (and resampling) runs on its own thread, the onset function on this one: the two
