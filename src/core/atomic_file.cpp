@@ -94,7 +94,7 @@ void write_file_atomically(const fs::path& target, std::string_view content) {
 namespace {
 [[noreturn]] void too_large(const fs::path& path, std::uint64_t size, const ReadLimit& limit) {
   throw InputError(path.string() + ": " + (size == 0 ? std::string("more than ") : std::to_string(size) + " bytes, more than ") +
-                   "keypose reads in " + limit.what + " (" + std::to_string(limit.bytes / (1024 * 1024)) +
+                   "keypose reads in " + limit.what + " (" + std::to_string(limit.bytes >> 20) +
                    " MiB; docs/formats.md, \"Limits\")");
 }
 }  // namespace
