@@ -340,9 +340,11 @@ ItemRecord run_item(const Item& item, const RunOptions& options) {
     const pipeline::AnalyzeOptions base = s.options();
     base.validate();
     // One item, one core: the motion is read, then the song tracked (no pipeline::load_inputs
-    // overlap), so that --jobs N, or a scheduler's one CPU per task, means what it says.
+    // overlap), and the song decoded on the thread that computes its onsets (no decoding
+    // thread), so that --jobs N, or a scheduler's one CPU per task, means what it says.
     motion::Clip clip = pipeline::load_motion(item.motion, base.read, base.prepare);
     pipeline::AnalyzeOptions o = s.options_for(clip);
+    o.beat.decode_thread = false;
     o.reduce.keep_reconstructions = options.outputs.html;  // the player's side views
     const pipeline::AnalyzeResult result = pipeline::analyze(std::move(clip), o);
     r.status = "ok";

@@ -649,6 +649,39 @@ BeatResult track(std::vector<float> onset, double onset_rate_hz, double onset_st
   return result;
 }
 
+// Decoding (and resampling) on a thread of its own, the onset function on this one: the two
+// costs overlap instead of adding up. A small ring of blocks bounds the memory.
+void decode_on_thread(audio::Decoder& decoder, detail::OnsetStream& stream) {
+  detail::BlockPipe pipe(kPipeBlocks, kReadBlockFrames);
+  std::thread producer([&decoder, &pipe] {
+    try {
+      for (;;) {
+        std::span<float> block = pipe.begin_write();
+        if (block.empty()) return;  // the consumer stopped
+        const std::size_t got = decoder.read(block);
+        pipe.end_write(got);
+        if (got == 0) return;
+      }
+    } catch (...) {
+      pipe.fail(std::current_exception());
+    }
+  });
+  try {
+    for (;;) {
+      const std::span<const float> block = pipe.begin_read();
+      if (block.empty()) break;
+      stream.write(block);
+      pipe.end_read();
+    }
+  } catch (...) {
+    pipe.close();
+    producer.join();
+    throw;
+  }
+  producer.join();
+  pipe.rethrow();
+}
+
 }  // namespace
 
 const char* to_string(TempoMode mode) noexcept {
@@ -703,36 +736,14 @@ BeatResult track_file(const std::string& path, const TrackOptions& options) {
   }
   const double analysis_rate_hz = decoder.rate_hz();
   detail::OnsetStream stream(options.onset, analysis_rate_hz);
-  // Decoding (and resampling) runs on its own thread, the onset function on this one: the two
-  // costs overlap instead of adding up. A small ring of blocks bounds the memory.
-  detail::BlockPipe pipe(kPipeBlocks, kReadBlockFrames);
-  std::thread producer([&decoder, &pipe] {
-    try {
-      for (;;) {
-        std::span<float> block = pipe.begin_write();
-        if (block.empty()) return;  // the consumer stopped
-        const std::size_t got = decoder.read(block);
-        pipe.end_write(got);
-        if (got == 0) return;
-      }
-    } catch (...) {
-      pipe.fail(std::current_exception());
+  if (options.decode_thread) {
+    decode_on_thread(decoder, stream);
+  } else {
+    std::vector<float> block(kReadBlockFrames);
+    for (std::size_t got = decoder.read(block); got > 0; got = decoder.read(block)) {
+      stream.write(std::span<const float>(block.data(), got));
     }
-  });
-  try {
-    for (;;) {
-      const std::span<const float> block = pipe.begin_read();
-      if (block.empty()) break;
-      stream.write(block);
-      pipe.end_read();
-    }
-  } catch (...) {
-    pipe.close();
-    producer.join();
-    throw;
   }
-  producer.join();
-  pipe.rethrow();
   const double duration_s = static_cast<double>(stream.samples_written()) / analysis_rate_hz;
   const double value_rate_hz = stream.value_rate_hz();
   const double start_s = stream.time_offset_s();

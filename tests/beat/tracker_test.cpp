@@ -303,6 +303,27 @@ TEST(TrackTest, TrackFileResamplesStereo44k) {
   EXPECT_NEAR(r.duration_s, 20.0, 0.01);
 }
 
+TEST(TrackTest, TrackFileWithoutADecodingThreadGivesTheSameResult) {
+  // A batch item decodes on its own thread (one core per item): same onsets, beats and length.
+  test::TempDir dir;
+  const auto path = dir / "clicks44k.wav";
+  const std::vector<float> mono = test::click_track(97.0, 0.3, 40.0, 44100.0);
+  std::vector<float> stereo(2 * mono.size());
+  for (std::size_t i = 0; i < mono.size(); ++i) stereo[2 * i] = stereo[2 * i + 1] = mono[i];
+  test::write_sound(path, stereo, 2, 44100, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  TrackOptions one_thread;
+  one_thread.decode_thread = false;
+  const BeatResult threaded = track_file(path.string());
+  const BeatResult inline_decoded = track_file(path.string(), one_thread);
+  ASSERT_FALSE(threaded.onset.empty());
+  EXPECT_EQ(inline_decoded.onset, threaded.onset);
+  EXPECT_EQ(inline_decoded.beats_s, threaded.beats_s);
+  EXPECT_EQ(inline_decoded.tempo_bpm, threaded.tempo_bpm);
+  EXPECT_EQ(inline_decoded.duration_s, threaded.duration_s);
+  EXPECT_NEAR(inline_decoded.duration_s, 40.0, 0.01);
+  EXPECT_THROW((void)track_file((dir / "missing.wav").string(), one_thread), InputError);
+}
+
 TEST(TrackTest, MissingFileIsAnInputError) {
   EXPECT_THROW((void)track_file("/no/such/song.mp3"), InputError);
 }

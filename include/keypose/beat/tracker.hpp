@@ -116,6 +116,11 @@ struct TrackOptions {
   /// must lie inside [min_bpm, max_bpm].
   double tempo_hint_bpm = 0.0;
   TempoMode mode = TempoMode::dynamic;
+  /// track_file only: decode (and resample) on a thread of its own while this thread computes
+  /// the onset function, so that the two overlap on a second core. False: both on the calling
+  /// thread, one core — a batch item, whose `--jobs N` means N cores. The beats are the same
+  /// either way.
+  bool decode_thread = true;
   friend bool operator==(const TrackOptions&, const TrackOptions&) = default;
   void validate() const;
 };
