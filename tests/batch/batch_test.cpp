@@ -40,15 +40,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Sums of a handful of doubles: exact to a few ulps.
 constexpr double kSumTol = 1e-12;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
 std::map<std::string, Item> by_name(const std::vector<Item>& items) {
   std::map<std::string, Item> m;
   for (const auto& it : items) m[it.name] = it;
@@ -125,7 +116,7 @@ TEST(BatchDiscover, AFolderThatIsADanceFolderIsOneItem) {
 
 TEST(BatchDiscover, NotAFolderIsAnInputError) {
   TempDir tmp;
-  EXPECT_THAT(error_of([&] { discover((tmp / "nope").string()); }), HasSubstr("nope: not a folder"));
+  EXPECT_THAT(test::input_error([&] { discover((tmp / "nope").string()); }), HasSubstr("nope: not a folder"));
 }
 
 // --------------------------------------------------------------------------------------------
@@ -143,7 +134,7 @@ TEST(BatchManifest, ReadsColumnsInAnyOrderQuotesCommentsAndRelativePaths) {
              "  b/DANCE_2 , ,,,,\n"
              "c/run.amc,run,/s.mp3,,60,c/run.asf\r\n");
   // "q\"x" is not a valid name: the line is reported.
-  EXPECT_THAT(error_of([&] { read_manifest(m.string()); }), HasSubstr(m.string() + ":5: item name 'q\"x'"));
+  EXPECT_THAT(test::input_error([&] { read_manifest(m.string()); }), HasSubstr(m.string() + ":5: item name 'q\"x'"));
   write_text(m,
              "# a comment\n"
              "motion,name,audio,audio_offset_s,rate_hz,asf\n"
@@ -191,7 +182,7 @@ TEST(BatchManifest, EveryErrorNamesTheFileAndLine) {
   const std::string f = m.string();
   const auto err = [&](const std::string& text) {
     write_text(m, text);
-    return error_of([&] { read_manifest(f); });
+    return test::input_error([&] { read_manifest(f); });
   };
   EXPECT_THAT(err("name,motion,tempo\n"), HasSubstr(f + ":1: unknown column 'tempo'"));
   EXPECT_THAT(err("# c\nname,motion,name\n"), HasSubstr(f + ":2: column 'name' given twice"));
@@ -216,7 +207,7 @@ TEST(BatchManifest, EveryErrorNamesTheFileAndLine) {
               HasSubstr(f + ":2: the audio field holds a control character (byte 0x00)"));
   write_text(m, "motion\n\"a\tb.c3d\"\n");  // a tab is a character of some paths
   EXPECT_NO_THROW(read_manifest(f));
-  EXPECT_THAT(error_of([&] { read_manifest((tmp / "missing.csv").string()); }), HasSubstr("missing.csv: no such file"));
+  EXPECT_THAT(test::input_error([&] { read_manifest((tmp / "missing.csv").string()); }), HasSubstr("missing.csv: no such file"));
 }
 
 // --------------------------------------------------------------------------------------------
@@ -529,7 +520,7 @@ TEST_F(BatchRun, MergeOfSplitRunsEqualsOneRun) {
   for (const char* f : {"summary.csv", "summary.json", "corpus.html"}) EXPECT_TRUE(fs::exists(tmp / "M" / f)) << f;
   // A name in two of the folders is an error naming both.
   run({items[1]}, options(tmp / "C", 1));
-  EXPECT_THAT(error_of([&] { collect({(tmp / "A").string(), (tmp / "B").string(), (tmp / "C").string()}); }),
+  EXPECT_THAT(test::input_error([&] { collect({(tmp / "A").string(), (tmp / "B").string(), (tmp / "C").string()}); }),
               HasSubstr("is also in"));
 }
 

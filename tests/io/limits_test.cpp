@@ -7,7 +7,6 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <string>
 
 #include "keypose/beat/evaluate.hpp"
@@ -35,21 +34,12 @@ bool sparse_file(const fs::path& p, std::uint64_t size) {
   return !ec && fs::file_size(p) == size;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(ReadLimits, AMotionFilePastFourGibibytesIsRefusedByItsSize) {
   TempDir tmp;
   for (const char* name : {"big.c3d", "big.trc", "big.bvh", "big.csv"}) {
     const fs::path p = tmp / name;
     if (!sparse_file(p, 4 * kGiB + 1)) GTEST_SKIP() << "SKIPPED: no sparse files here";
-    EXPECT_THAT(error_of([&] { (void)io::read_motion(p.string()); }),
+    EXPECT_THAT(test::input_error([&] { (void)io::read_motion(p.string()); }),
                 HasSubstr(p.string() + ": 4294967297 bytes, more than keypose reads in a motion file "
                                        "(4096 MiB; docs/formats.md, \"Limits\")"));
     fs::remove(p);
@@ -62,7 +52,7 @@ TEST(ReadLimits, ADanceFoldersJsonPastOneGibibyteIsRefused) {
   fs::create_directories(dir);
   write_text(dir / "config.json", "{\"fps\": 60}");
   if (!sparse_file(dir / "skeletons.json", kGiB + 1)) GTEST_SKIP() << "SKIPPED: no sparse files here";
-  EXPECT_THAT(error_of([&] { (void)io::read_dance_folder(dir.string()); }),
+  EXPECT_THAT(test::input_error([&] { (void)io::read_dance_folder(dir.string()); }),
               HasSubstr("skeletons.json: 1073741825 bytes, more than keypose reads in a dance folder's "
                         "JSON file (1024 MiB"));
 }
@@ -74,10 +64,10 @@ TEST(ReadLimits, SmallFilesPastAQuarterGibibyteAreRefused) {
   if (!sparse_file(w, kGiB / 4 + 1) || !sparse_file(b, kGiB / 4 + 1)) {
     GTEST_SKIP() << "SKIPPED: no sparse files here";
   }
-  EXPECT_THAT(error_of([&] { (void)pause::read_weights(w.string(), {"A"}); }),
+  EXPECT_THAT(test::input_error([&] { (void)pause::read_weights(w.string(), {"A"}); }),
               HasSubstr(w.string() + ": 268435457 bytes, more than keypose reads in a settings, "
                                      "skeleton, annotation or list file (256 MiB"));
-  EXPECT_THAT(error_of([&] { (void)beat::read_beat_annotations(b.string()); }),
+  EXPECT_THAT(test::input_error([&] { (void)beat::read_beat_annotations(b.string()); }),
               HasSubstr(b.string() + ": 268435457 bytes"));
 }
 
@@ -87,7 +77,7 @@ TEST(ReadLimits, AFileAtTheLimitIsStillRead) {
   TempDir tmp;
   const fs::path w = tmp / "weights.txt";
   if (!sparse_file(w, kGiB / 4)) GTEST_SKIP() << "SKIPPED: no sparse files here";
-  const std::string e = error_of([&] { (void)pause::read_weights(w.string(), {"A"}); });
+  const std::string e = test::input_error([&] { (void)pause::read_weights(w.string(), {"A"}); });
   EXPECT_THAT(e, ::testing::Not(HasSubstr("more than keypose reads")));
   EXPECT_THAT(e, HasSubstr(w.string()));
 }

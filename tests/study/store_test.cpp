@@ -71,18 +71,6 @@ void raw_sql(const fs::path& path, const std::string& sql) {
   ASSERT_EQ(rc, SQLITE_OK) << text;
 }
 
-/// The InputError message of `f`, or "" (and a test failure) when it throws none.
-template <typename F>
-std::string input_error(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError";
-  return {};
-}
-
 TEST(Store, CreatesTheDatabaseAndReopensIt) {
   test::TempDir dir;
   const fs::path db = dir / "votes.sqlite";
@@ -144,7 +132,7 @@ TEST(Store, AnotherStudysDatabaseIsAnInputErrorNamingTheFile) {
   test::TempDir dir;
   const fs::path db = dir / "votes.sqlite";
   { Store store(db, kStudy); }
-  const std::string message = input_error([&] { Store other(db, "ffffffffffffffffffffffffffffffff"); });
+  const std::string message = test::input_error([&] { Store other(db, "ffffffffffffffffffffffffffffffff"); });
   EXPECT_THAT(message, AllOf(HasSubstr(db.string()), HasSubstr(kStudy),
                              HasSubstr("ffffffffffffffffffffffffffffffff")));
   // and the database is untouched
@@ -154,17 +142,17 @@ TEST(Store, AnotherStudysDatabaseIsAnInputErrorNamingTheFile) {
 TEST(Store, MissingFileWithOpenModeExisting) {
   test::TempDir dir;
   const fs::path db = dir / "absent.sqlite";
-  EXPECT_THAT(input_error([&] { Store s(db, kStudy, OpenMode::existing); }),
+  EXPECT_THAT(test::input_error([&] { Store s(db, kStudy, OpenMode::existing); }),
               AllOf(HasSubstr(db.string()), HasSubstr("no such")));
   EXPECT_FALSE(fs::exists(db));
-  EXPECT_THAT(input_error([&] { Store::study_id_of(db); }), HasSubstr(db.string()));
+  EXPECT_THAT(test::input_error([&] { Store::study_id_of(db); }), HasSubstr(db.string()));
 }
 
 TEST(Store, NotAnSqliteFile) {
   test::TempDir dir;
   const fs::path db = dir / "votes.sqlite";
   test::write_text(db, std::string(4096, 'x'));
-  EXPECT_THAT(input_error([&] { Store s(db, kStudy); }),
+  EXPECT_THAT(test::input_error([&] { Store s(db, kStudy); }),
               AllOf(HasSubstr(db.string()), HasSubstr("not a database")));
   EXPECT_EQ(test::read_text(db), std::string(4096, 'x'));
 }
@@ -173,11 +161,11 @@ TEST(Store, AnSqliteDatabaseOfSomethingElse) {
   test::TempDir dir;
   const fs::path db = dir / "other.sqlite";
   raw_sql(db, "CREATE TABLE songs(title TEXT)");
-  EXPECT_THAT(input_error([&] { Store s(db, kStudy); }),
+  EXPECT_THAT(test::input_error([&] { Store s(db, kStudy); }),
               AllOf(HasSubstr(db.string()), HasSubstr("not a keypose study database")));
   const fs::path empty = dir / "empty.sqlite";
   raw_sql(empty, "PRAGMA user_version = 0");
-  EXPECT_THAT(input_error([&] { Store s(empty, kStudy, OpenMode::existing); }),
+  EXPECT_THAT(test::input_error([&] { Store s(empty, kStudy, OpenMode::existing); }),
               AllOf(HasSubstr(empty.string()), HasSubstr("empty")));
 }
 
@@ -186,7 +174,7 @@ TEST(Store, AnotherSchemaVersion) {
   const fs::path db = dir / "votes.sqlite";
   { Store store(db, kStudy); }
   raw_sql(db, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
-  EXPECT_THAT(input_error([&] { Store s(db, kStudy); }),
+  EXPECT_THAT(test::input_error([&] { Store s(db, kStudy); }),
               AllOf(HasSubstr(db.string()), HasSubstr("schema version 2")));
 }
 
@@ -289,7 +277,7 @@ TEST(Store, Consent) {
   ASSERT_TRUE(c.consented_utc);
   EXPECT_EQ(store.record_consent(p.token).consented_utc, c.consented_utc);  // kept
   EXPECT_EQ(store.find_participant(p.token)->consented_utc, c.consented_utc);
-  EXPECT_THAT(input_error([&] { store.record_consent("nobody"); }),
+  EXPECT_THAT(test::input_error([&] { store.record_consent("nobody"); }),
               AllOf(HasSubstr("votes.sqlite"), HasSubstr("unknown participant"), HasSubstr("nobody")));
 
   const Participant given = store.add_participant(Consent::given);
@@ -307,7 +295,7 @@ TEST(Store, MalformedVotesAreClearErrors) {
   const Participant p = store.add_participant();
   const auto expect_error = [&](Vote v, const std::string& what) {
     SCOPED_TRACE(what);
-    EXPECT_THAT(input_error([&] { store.record_vote(v); }),
+    EXPECT_THAT(test::input_error([&] { store.record_vote(v); }),
                 AllOf(HasSubstr(db.string()), HasSubstr("trial " + std::to_string(v.trial)),
                       HasSubstr(what)));
   };
@@ -377,7 +365,7 @@ TEST(Store, TextThatIsNotUtf8IsAnInputErrorNamingTheColumn) {
   }
   raw_sql(db, "UPDATE votes SET dance_id = CAST(X'9B64' AS TEXT)");
   const Store store(db, kStudy, OpenMode::existing);
-  const std::string e = input_error([&] { (void)store.all_votes(); });
+  const std::string e = test::input_error([&] { (void)store.all_votes(); });
   EXPECT_THAT(e, HasSubstr(db.string()));
   EXPECT_THAT(e, HasSubstr("column dance_id holds text that is not valid UTF-8"));
 }

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "keypose/error.hpp"
+
 namespace keypose::test {
 
 /// The shared real data folder: $KEYPOSE_TEST_DATA, else ../shared/data beside the project root.
@@ -42,6 +44,18 @@ inline std::string q(const std::filesystem::path& p) { return "'" + p.string() +
 
 /// Runs the built `keypose` binary with `args` (already shell-quoted as needed).
 CliRun run_cli(const std::string& args);
+
+/// The message of the InputError that `f()` throws; a test failure (and "") when it throws none.
+template <class F>
+std::string input_error(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError";
+  return {};
+}
 
 /// Writes `text` to `path`.
 void write_text(const std::filesystem::path& path, const std::string& text);
