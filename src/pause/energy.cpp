@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/simd_internal.hpp"
+#include "core/sum_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::pause {
@@ -80,19 +81,9 @@ KEYPOSE_HOT_LOOP void speeds(const double* v, const double* vc, std::size_t mark
   for (std::size_t i = 0; i < markers; ++i) speed_local[i] = std::sqrt(speed_local[i]);
 }
 
-// Σ w_i x_i in four interleaved parts (i mod 4), then ((s0 + s1) + (s2 + s3)): a fixed order,
-// four independent chains of adds rather than one long one.
+// Σ w_i x_i in four interleaved parts (core/sum_internal.hpp).
 double weighted_sum(const double* w, const double* x, std::size_t count) {
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  std::size_t i = 0;
-  for (; i + 4 <= count; i += 4) {
-    s0 += w[i] * x[i];
-    s1 += w[i + 1] * x[i + 1];
-    s2 += w[i + 2] * x[i + 2];
-    s3 += w[i + 3] * x[i + 3];
-  }
-  for (; i < count; ++i) s0 += w[i] * x[i];
-  return (s0 + s1) + (s2 + s3);
+  return ::keypose::detail::sum_in_fours(count, [w, x](std::size_t i) { return w[i] * x[i]; });
 }
 
 double sg_scale(double rate_hz, std::size_t h) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/simd_internal.hpp"
+#include "core/sum_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::reduce {
@@ -457,21 +458,6 @@ KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const 
   }
 }
 
-// x[0] + … + x[count − 1] as four interleaved partial sums (i mod 4), then ((s0 + s1) + (s2 + s3)):
-// a fixed order, four independent chains of adds.
-inline double sum_by_fours(const double* x, std::size_t count) {
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  std::size_t i = 0;
-  for (; i + 4 <= count; i += 4) {
-    s0 += x[i];
-    s1 += x[i + 1];
-    s2 += x[i + 2];
-    s3 += x[i + 3];
-  }
-  for (; i < count; ++i) s0 += x[i];
-  return (s0 + s1) + (s2 + s3);
-}
-
 // One basis to evaluate: what to fit it on and whether to keep its world reconstruction.
 struct Evaluation {
   const Basis* basis = nullptr;
@@ -500,6 +486,7 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
   }
   const std::size_t block_rows = std::min(count, kBlockFrames);
   std::vector<double> pose_block(block_rows * n), block(block_rows * n), recon(n), squared(markers);
+  const auto squared_at = [values = squared.data()](std::size_t m) { return values[m]; };
   for (std::size_t at = 0; at < count; at += kBlockFrames) {
     const std::size_t rows = std::min(kBlockFrames, count - at);
     for (std::size_t i = 0; i < rows; ++i) poses.row(at + i, pose_block.data() + i * n);
@@ -528,9 +515,9 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
           const double* q = sq + m * 3;
           squared[m] = (q[0] + q[1]) + q[2];
         }
-        const double total = sum_by_fours(squared.data(), markers);
+        const double total = ::keypose::detail::sum_in_fours(markers, squared_at);
         for (std::size_t m = 0; m < markers; ++m) squared[m] = std::sqrt(squared[m]);
-        const double per_marker = sum_by_fours(squared.data(), markers);
+        const double per_marker = ::keypose::detail::sum_in_fours(markers, squared_at);
         r.errors.error_total_m += std::sqrt(total);
         job.marker_sum += per_marker;
         ++r.errors.frames;
