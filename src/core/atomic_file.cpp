@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string_view>
 #include <system_error>
 
@@ -92,8 +93,9 @@ void write_file_atomically(const fs::path& target, std::string_view content) {
 }
 
 namespace {
-[[noreturn]] void too_large(const fs::path& path, std::uint64_t size, const ReadLimit& limit) {
-  throw InputError(path.string() + ": " + (size == 0 ? std::string("more than ") : std::to_string(size) + " bytes, more than ") +
+// `size`: the file's, when known (a pipe or a growing file has none up front).
+[[noreturn]] void too_large(const fs::path& path, std::optional<std::uint64_t> size, const ReadLimit& limit) {
+  throw InputError(path.string() + ": " + (size ? std::to_string(*size) + " bytes, more than " : std::string("more than ")) +
                    "keypose reads in " + limit.what + " (" + std::to_string(limit.bytes >> 20) +
                    " MiB; docs/formats.md, \"Limits\")");
 }
@@ -115,7 +117,7 @@ std::string read_file(const fs::path& path, const ReadLimit& limit) {
   while (in) {
     in.read(buf, sizeof buf);
     const auto got = static_cast<std::size_t>(in.gcount());
-    if (out.size() + got > limit.bytes) too_large(path, 0, limit);
+    if (out.size() + got > limit.bytes) too_large(path, std::nullopt, limit);
     out.append(buf, got);
   }
   if (in.bad()) throw InputError(path.string() + ": read error");
