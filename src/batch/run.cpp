@@ -86,6 +86,21 @@ pipeline::AnalyzeSettings item_settings(const Item& item, const RunOptions& opti
 Json number_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 double number_from(const Json& j) { return j.is_number() ? j.get<double>() : kNaN; }
 
+/// A count of an item record (absent: 0): a whole number from 0 to 2^53 (a double's exact
+/// integers); anything else would be converted out of range.
+std::size_t count_from(const Json& j, const char* key, const std::string& path) {
+  const auto it = j.find(key);
+  if (it == j.end()) return 0;
+  if (it->is_number_unsigned()) {
+    const auto n = it->get<std::uint64_t>();
+    if (n <= (std::uint64_t{1} << 53)) return static_cast<std::size_t>(n);
+  } else if (it->is_number()) {
+    const double x = it->get<double>();
+    if (x >= 0.0 && x <= 9007199254740992.0 && x == std::floor(x)) return static_cast<std::size_t>(x);
+  }
+  throw InputError(path + ": " + key + " " + it->dump() + ": expected a whole number from 0 to 2^53");
+}
+
 std::string host_name() {
   char buf[256] = {};
   if (::gethostname(buf, sizeof buf - 1) != 0) return "localhost";
@@ -284,12 +299,12 @@ ItemRecord read_record(const std::string& path) {
     r.error_kind = j.value("error_kind", std::string());
     r.motion = j.value("motion", std::string());
     r.audio = j.value("audio", std::string());
-    r.frames = j.value("frames", std::size_t{0});
+    r.frames = count_from(j, "frames", path);
     r.duration_s = j.value("duration_s", 0.0);
     r.tempo_bpm = j.value("tempo_bpm", 0.0);
-    r.beats = j.value("beats", std::size_t{0});
-    r.keyposes = j.value("keyposes", std::size_t{0});
-    r.dim = j.value("dim", std::size_t{0});
+    r.beats = count_from(j, "beats", path);
+    r.keyposes = count_from(j, "keyposes", path);
+    r.dim = count_from(j, "dim", path);
     const Json& kp = j.at("rho_keypose");
     const Json& un = j.at("rho_uniform");
     if (!kp.is_array() || kp.size() != 5 || !un.is_array() || un.size() != 5) {
@@ -302,7 +317,7 @@ ItemRecord read_record(const std::string& path) {
     r.error_keypose_m = number_from(j.at("error_keypose_m"));
     r.error_uniform_m = number_from(j.at("error_uniform_m"));
     r.error_ratio = number_from(j.at("error_ratio"));
-    r.warnings = j.value("warnings", std::size_t{0});
+    r.warnings = count_from(j, "warnings", path);
     r.wall_s = j.value("wall_s", 0.0);
     const Json& in = j.at("inputs");
     r.inputs = in.is_null() ? std::string() : in.dump();

@@ -142,6 +142,7 @@ class Statement {
   }
   std::int64_t int64(int i) const { return sqlite3_column_int64(stmt_, i); }
   bool is_null(int i) const { return sqlite3_column_type(stmt_, i) == SQLITE_NULL; }
+  const fs::path& path() const { return path_; }
 
  private:
   void check(int rc) {
@@ -278,6 +279,14 @@ Vote read_vote(const Statement& s) {
   v.comment = s.optional_text(8);
   v.answered_utc = s.text(9);
   v.participant_number = s.int64(10);
+  // The server stores the study's two conditions, different and named; a vote on anything else
+  // cannot be counted (results would compare a condition with itself or with no name).
+  if (v.condition_a.empty() || v.condition_b.empty() || v.condition_a == v.condition_b) {
+    throw InputError(s.path().string() + ": the vote of participant " +
+                     std::to_string(v.participant_number) + ", trial " + std::to_string(v.trial) +
+                     ": conditions '" + v.condition_a + "' and '" + v.condition_b +
+                     "': expected two different names");
+  }
   return v;
 }
 

@@ -553,5 +553,29 @@ TEST(BatchShared, EverySharedDanceAnalysesWithTwoJobs) {
   EXPECT_EQ(j["items"].size(), rs.size());
 }
 
+// FuzzRegression (batch_record): a count in item.json beyond what a size holds (1.44e45 frames)
+// was converted by nlohmann's get — undefined behaviour. Counts are whole numbers from 0 to 2^53,
+// else an InputError naming the file and the field; 12 and 12.0 both read as 12.
+TEST(BatchRecord, CountsOutOfRangeAreAnInputErrorNamingTheField) {
+  TempDir dir;
+  const auto record = [](const std::string& frames) {
+    return R"({"name": "a", "status": "ok", "frames": )" + frames +
+           R"(, "rho_keypose": [0.1, 0.2, 0.3, 0.4, 0.5], "rho_uniform": [0.1, 0.2, 0.3, 0.4, 0.5],
+               "error_keypose_m": 1.0, "error_uniform_m": 1.1, "error_ratio": 0.1, "inputs": null})";
+  };
+  const fs::path path = dir / "a" / "item.json";
+  write_text(path, record("12"));
+  EXPECT_EQ(read_record(path.string()).frames, 12U);
+  write_text(path, record("12.0"));
+  EXPECT_EQ(read_record(path.string()).frames, 12U);
+  for (const std::string bad : {"1.44444e45", "-1", "2.5", "18446744073709551615"}) {
+    SCOPED_TRACE(bad);
+    write_text(path, record(bad));
+    const std::string e = test::input_error([&] { (void)read_record(path.string()); });
+    EXPECT_THAT(e, HasSubstr(path.string() + ": frames "));
+    EXPECT_THAT(e, HasSubstr(": expected a whole number from 0 to 2^53"));
+  }
+}
+
 }  // namespace
 }  // namespace keypose::batch

@@ -370,6 +370,29 @@ TEST(Store, TextThatIsNotUtf8IsAnInputErrorNamingTheColumn) {
   EXPECT_THAT(e, HasSubstr("column dance_id holds text that is not valid UTF-8"));
 }
 
+// FuzzRegression (study_db): a vote whose conditions are not two different names (one empty
+// here, put in by another program) is an InputError naming the database, the participant and
+// the trial; `keypose study results` gave an OptionError about its own conditions (std::terminate
+// in the fuzzer).
+TEST(Store, AVoteWithoutTwoDifferentConditionsIsAnInputError) {
+  test::TempDir dir;
+  const fs::path db = dir / "votes.sqlite";
+  {
+    Store store(db, kStudy);
+    const Participant p = store.add_participant();
+    ASSERT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
+  }
+  raw_sql(db, "UPDATE votes SET condition_b = ''");
+  const Store store(db, kStudy, OpenMode::existing);
+  std::string e = test::input_error([&] { (void)store.all_votes(); });
+  EXPECT_THAT(e, HasSubstr(db.string()));
+  EXPECT_THAT(e, HasSubstr("the vote of participant 0, trial 0: conditions 'keypose' and '': "
+                           "expected two different names"));
+  raw_sql(db, "UPDATE votes SET condition_b = condition_a");
+  e = test::input_error([&] { (void)store.all_votes(); });
+  EXPECT_THAT(e, HasSubstr("conditions 'keypose' and 'keypose': expected two different names"));
+}
+
 TEST(Store, ADatabaseFailureIsAStoreErrorAndNothingIsStored) {
   test::TempDir dir;
   const fs::path path = dir / "votes.sqlite";
