@@ -466,6 +466,12 @@ motion::RawMotion read_bvh(const std::string& path) {
                      shown(tokens.next()->text));
   }
   raw.rate_hz = rate_from_frame_time(time_text, frame_time_s);
+  if (!(raw.rate_hz <= motion::kMaxFrameRateHz)) {
+    fail_at_line(path, header_line,
+                 "the frame time " + shown(time_text) + " s is a rate above " +
+                     keypose::detail::shortest(motion::kMaxFrameRateHz) +
+                     " Hz: no capture system records so fast (is it in seconds?)");
+  }
 
   // Frame lines: one frame per non-blank line, exactly values_per_frame numbers each. Nothing is
   // reserved from "Frames:": the lines decide how many frames there are.

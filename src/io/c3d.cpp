@@ -89,9 +89,6 @@ constexpr std::size_t kHeaderRate = 20;            // words 11–12: frame rate 
 // real; Qualisys writes 65535.0 for "invalid", i.e. the word 0xFFFF.
 constexpr double kFloatResidualLimit = 32768.0;
 
-// Frame rates beyond this are not motion capture; they come from a corrupt or misread field.
-constexpr double kMaxRateHz = 1.0e6;
-
 // Unit detection when POINT:UNITS is absent: a human spans ~1–2 units per frame in metres,
 // ~1000–2000 in millimetres. Below this median extent the numbers can only be metres.
 constexpr double kMetresIfExtentBelow = 10.0;
@@ -416,7 +413,7 @@ struct Claim {
   bool saturated = false;  ///< a 16-bit field at its maximum: a lower bound, not a count
 };
 
-bool valid_rate(double r) { return std::isfinite(r) && r > 0 && r <= kMaxRateHz; }
+bool valid_rate(double r) { return std::isfinite(r) && r > 0 && r <= motion::kMaxFrameRateHz; }
 bool valid_scale(double s) { return std::isfinite(s) && s != 0 && std::abs(s) < 1.0e30; }
 
 enum class Sample : std::uint8_t { present, bad_residual_zero, bad_residual_given, non_finite };
@@ -1297,7 +1294,7 @@ void check_writable(const std::string& path, const motion::RawMotion& m) {
     fail("positions hold " + num(m.positions.size()) +
          " values, expected frames × points × 3 = " + num(m.frames) + " × " + num(n) + " × 3");
   }
-  if (!std::isfinite(m.rate_hz) || m.rate_hz <= 0 || m.rate_hz > kMaxRateHz) {
+  if (!std::isfinite(m.rate_hz) || m.rate_hz <= 0 || m.rate_hz > motion::kMaxFrameRateHz) {
     fail("the frame rate is " + detail::to_text(m.rate_hz) + " Hz; expected (0, 1e6]");
   }
   for (const auto& name : m.names) {

@@ -25,7 +25,6 @@ using keypose::detail::shortest;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kMaxRate_hz = 1e6;  // above any capture system: a typo beyond
 constexpr double kMaxCount = 1e15;   // a header count beyond this is not a count
 constexpr const char* kAxisLabel[] = {"X", "Y", "Z"};
 
@@ -292,7 +291,7 @@ class TrcReader {
       auto rate = [&]() -> std::optional<double> {
         if (value.empty()) return std::nullopt;
         double v = 0.0;
-        if (!parse_number(value, v) || !(v > 0.0) || v > kMaxRate_hz) {
+        if (!parse_number(value, v) || !(v > 0.0) || v > motion::kMaxFrameRateHz) {
           fail(std::string(key) + ": expected a positive number of frames per second, found " +
                shown(value));
         }
@@ -762,6 +761,14 @@ motion::RawMotion read_csv(const std::string& path, double rate_hz) {
   } else {
     throw InputError(path + ": one row only: the frame rate cannot be told from the time column; "
                             "give the rate");
+  }
+  if (!(raw.rate_hz > 0.0 && raw.rate_hz <= motion::kMaxFrameRateHz)) {
+    throw InputError(path + ": time_s: " + std::to_string(times.size()) + " rows from " +
+                     shortest(times.front()) + " s to " + shortest(times.back()) +
+                     " s make a frame rate of " +
+                     (std::isfinite(raw.rate_hz) ? shortest(raw.rate_hz) : std::string("∞")) +
+                     " Hz, outside (0, " + shortest(motion::kMaxFrameRateHz) +
+                     "] Hz (is the column in seconds?)");
   }
   for (std::size_t i = 0; i < times.size(); ++i) {
     const double expected = raw.first_time_s + static_cast<double>(i) / raw.rate_hz;

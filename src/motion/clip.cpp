@@ -9,6 +9,7 @@
 #include <sstream>
 #include <utility>
 
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "motion/body_names_internal.hpp"
 #include "motion/gap_fill_internal.hpp"
@@ -174,6 +175,11 @@ void check_raw(const RawMotion& raw) {
   const std::size_t points = raw.names.size();
   if (!(raw.rate_hz > 0.0) || !std::isfinite(raw.rate_hz)) {
     fail(raw, "frame rate must be a positive number, got " + std::to_string(raw.rate_hz));
+  }
+  if (raw.rate_hz > kMaxFrameRateHz) {
+    fail(raw, "frame rate " + ::keypose::detail::shortest(raw.rate_hz) + " Hz is above " +
+                  ::keypose::detail::shortest(kMaxFrameRateHz) +
+                  " Hz: no capture system records so fast");
   }
   if (raw.frames == 0) fail(raw, "the motion holds no frames");
   if (points == 0) fail(raw, "the motion holds no points");

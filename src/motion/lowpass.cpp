@@ -25,7 +25,11 @@ Biquad zero_phase_lowpass_section(double cutoff_hz, double rate_hz) {
 }
 
 std::size_t lowpass_padding(double cutoff_hz, double rate_hz) {
-  return 3 * static_cast<std::size_t>(std::ceil(rate_hz / cutoff_hz));
+  // A cutoff far below the rate asks for more padding than any stretch has (it is cut to the
+  // stretch): saturate rather than convert a quotient beyond size_t.
+  const double periods = std::ceil(rate_hz / cutoff_hz);
+  return periods < kMaxLowpassPadding / 3.0 ? 3 * static_cast<std::size_t>(periods)
+                                              : static_cast<std::size_t>(kMaxLowpassPadding);
 }
 
 namespace {

@@ -18,8 +18,12 @@ struct Biquad {
 /// Unit gain at 0 Hz. Requires 0 < cutoff_hz < rate_hz / 2.
 Biquad zero_phase_lowpass_section(double cutoff_hz, double rate_hz);
 
+/// The most lowpass_padding() answers (2^52): more than any stretch holds.
+inline constexpr double kMaxLowpassPadding = 4503599627370496.0;
+
 /// Samples of reflected padding at each end of a stretch: three periods of the cutoff, enough
-/// for the start-up transient (already small: the state starts in its steady state) to die out.
+/// for the start-up transient (already small: the state starts in its steady state) to die out;
+/// at most kMaxLowpassPadding (filter_track cuts it to each stretch).
 std::size_t lowpass_padding(double cutoff_hz, double rate_hz);
 
 /// Filters the track of `n` samples (sample i at data[i · stride]) forwards then backwards over

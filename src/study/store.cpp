@@ -257,6 +257,14 @@ std::string checked_study_id(sqlite3* db, const fs::path& path) {
   return *id;
 }
 
+/// A token or a name for a message: user-supplied, so cut short.
+std::string quoted_token(std::string_view token) {
+  constexpr std::size_t kMax = 40;
+  std::string t(token.substr(0, kMax));
+  if (token.size() > kMax) t += "…";
+  return "'" + t + "'";
+}
+
 Participant read_participant(const Statement& s) {
   Participant p;
   p.token = s.text(0);
@@ -284,18 +292,10 @@ Vote read_vote(const Statement& s) {
   if (v.condition_a.empty() || v.condition_b.empty() || v.condition_a == v.condition_b) {
     throw InputError(s.path().string() + ": the vote of participant " +
                      std::to_string(v.participant_number) + ", trial " + std::to_string(v.trial) +
-                     ": conditions '" + v.condition_a + "' and '" + v.condition_b +
-                     "': expected two different names");
+                     ": conditions " + quoted_token(v.condition_a) + " and " +
+                     quoted_token(v.condition_b) + ": expected two different names");
   }
   return v;
-}
-
-/// A token for a message: user-supplied, so cut short.
-std::string quoted_token(std::string_view token) {
-  constexpr std::size_t kMax = 40;
-  std::string t(token.substr(0, kMax));
-  if (token.size() > kMax) t += "…";
-  return "'" + t + "'";
 }
 
 }  // namespace

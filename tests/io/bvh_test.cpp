@@ -428,6 +428,22 @@ TEST(BvhFrames, RateIsTheWholeNumberTheFrameTimeRounds) {
   }
 }
 
+TEST(BvhFrames, AFrameTimeBelowAMicrosecondIsRefusedOnItsLine) {
+  // FuzzRegression (csv, the same in BVH): 1 / 1e-300 s reached prepare as a frame rate.
+  TempDir tmp;
+  write_text(tmp / "fast.bvh", one_joint_bvh("Frames: 1", 1, "1e-300"));
+  try {
+    (void)read_bvh((tmp / "fast.bvh").string());
+    ADD_FAILURE() << "a frame time of 1e-300 s was read";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("fast.bvh"));
+    EXPECT_THAT(e.what(), HasSubstr("line 13: "));
+    EXPECT_THAT(e.what(), HasSubstr("the frame time '1e-300' s is a rate above 1e+06 Hz"));
+  }
+  write_text(tmp / "fastest.bvh", one_joint_bvh("Frames: 1", 1, "0.000001"));
+  EXPECT_EQ(read_bvh((tmp / "fastest.bvh").string()).rate_hz, 1e6);
+}
+
 TEST(BvhUnits, GuessedFromTheStandingHeight) {
   TempDir tmp;
   struct Case {

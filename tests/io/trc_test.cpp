@@ -587,6 +587,13 @@ TEST(TrcCsv, MalformedFilesNameTheLine) {
       {"time_s,a_x_mm,a_y_mm,a_z_mm,b_x_m,b_y_m,b_z_m\n0,1,2,3,4,5,6\n0.1,1,2,3,4,5,6\n",
        "line 1: column 5: expected <name>_x_mm (as column 2), found \"b_x_m\""},
       {"time_s,a_x_mm,a_y_mm,a_z\n0,1,2,3\n0.1,1,2,3\n", "line 1: column 4: expected \"a_z_mm\""},
+      // FuzzRegression (csv): rows closer than a microsecond (a rate of 1e300 Hz reached
+      // prepare, undefined behaviour there) or spanning more than a double holds.
+      {"time_s,a_x,a_y,a_z\n0,1,2,3\n1e-300,1,2,3\n",
+       "time_s: 2 rows from 0 s to 1e-300 s make a frame rate of 9.999999999999999e+299 Hz, "
+       "outside (0, 1e+06] Hz"},
+      {"time_s,a_x,a_y,a_z\n0,1,2,3\n5e-324,1,2,3\n", "make a frame rate of ∞ Hz"},
+      {"time_s,a_x,a_y,a_z\n-1e308,1,2,3\n1e308,1,2,3\n", "make a frame rate of 0 Hz"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.text);

@@ -1,5 +1,6 @@
 #include "keypose/motion/clip.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "keypose/error.hpp"
@@ -78,6 +79,18 @@ TEST(Prepare, RejectsInconsistentInput) {
   raw = two_points(3);
   raw.rate_hz = 0;
   EXPECT_THROW(prepare(raw), InputError);
+  // FuzzRegression (csv): a rate no capture system records (a frame time not in seconds) is
+  // refused, not converted to frame counts beyond a size.
+  raw = two_points(3);
+  raw.rate_hz = 1e300;
+  try {
+    (void)prepare(raw);
+    ADD_FAILURE() << "a rate of 1e300 Hz was prepared";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("frame rate 1e+300 Hz is above 1e+06 Hz"));
+  }
+  raw.rate_hz = kMaxFrameRateHz;
+  EXPECT_EQ(prepare(raw).rate_hz(), kMaxFrameRateHz);
   raw = two_points(3);
   raw.centre_points = {5};
   EXPECT_THROW(prepare(raw), InputError);

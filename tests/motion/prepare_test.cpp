@@ -230,6 +230,15 @@ TEST(PrepareLowpass, CutoffMustBeBelowHalfTheRate) {
   EXPECT_NO_THROW(prepare(one_point({0, 1, 2}, 10.0), lowpass(4.9)));
 }
 
+TEST(PrepareLowpass, PaddingSaturatesForACutoffFarBelowTheRate) {
+  EXPECT_EQ(detail::lowpass_padding(5.0, 100.0), 60u);  // three periods of the cutoff
+  // rate / cutoff beyond size_t: the most, not an out-of-range conversion; the stretch cuts it.
+  EXPECT_EQ(detail::lowpass_padding(1e-300, 100.0),
+            static_cast<std::size_t>(detail::kMaxLowpassPadding));
+  const auto y = x_of(prepare(one_point({0.5, 1, 2, 1}, 100.0), lowpass(1e-300)));
+  for (double v : y) EXPECT_TRUE(std::isfinite(v));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Up axis.
 

@@ -348,21 +348,21 @@ TEST(Store, MalformedVotesAreClearErrors) {
   EXPECT_EQ(store.votes_of(p.token).at(0).comment, long_comment);
 }
 
-// 8 threads share one Store: each adds a participant and records 200 votes, sending every 10th
-// twice. Every vote is recorded exactly once, the numbers are 0 … 7.
-// SQLite failing on a call (a trigger here, as a full disk or an I/O error would) is a
-// StoreError naming the database with SQLite's code; the vote's transaction is rolled back.
+// A database of the study kStudy in `dir` holding one participant and their vote on trial 0.
+fs::path db_with_one_vote(const test::TempDir& dir) {
+  const fs::path db = dir / "votes.sqlite";
+  Store store(db, kStudy);
+  const Participant p = store.add_participant();
+  EXPECT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
+  return db;
+}
+
 // FuzzRegression (study_db): text the Store did not write — bytes that are not UTF-8, put in by
 // another program — is an InputError naming the database and the column, not an exception from
 // the JSON made of it later (`keypose study results --format json` ended in std::terminate).
 TEST(Store, TextThatIsNotUtf8IsAnInputErrorNamingTheColumn) {
   test::TempDir dir;
-  const fs::path db = dir / "votes.sqlite";
-  {
-    Store store(db, kStudy);
-    const Participant p = store.add_participant();
-    ASSERT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
-  }
+  const fs::path db = db_with_one_vote(dir);
   raw_sql(db, "UPDATE votes SET dance_id = CAST(X'9B64' AS TEXT)");
   const Store store(db, kStudy, OpenMode::existing);
   const std::string e = test::input_error([&] { (void)store.all_votes(); });
@@ -376,12 +376,7 @@ TEST(Store, TextThatIsNotUtf8IsAnInputErrorNamingTheColumn) {
 // in the fuzzer).
 TEST(Store, AVoteWithoutTwoDifferentConditionsIsAnInputError) {
   test::TempDir dir;
-  const fs::path db = dir / "votes.sqlite";
-  {
-    Store store(db, kStudy);
-    const Participant p = store.add_participant();
-    ASSERT_EQ(store.record_vote(make_vote(p.token, 0)), VoteOutcome::recorded);
-  }
+  const fs::path db = db_with_one_vote(dir);
   raw_sql(db, "UPDATE votes SET condition_b = ''");
   const Store store(db, kStudy, OpenMode::existing);
   std::string e = test::input_error([&] { (void)store.all_votes(); });
@@ -391,8 +386,15 @@ TEST(Store, AVoteWithoutTwoDifferentConditionsIsAnInputError) {
   raw_sql(db, "UPDATE votes SET condition_b = condition_a");
   e = test::input_error([&] { (void)store.all_votes(); });
   EXPECT_THAT(e, HasSubstr("conditions 'keypose' and 'keypose': expected two different names"));
+  // The names are another program's text: quoted cut short, as tokens are.
+  raw_sql(db,
+          "UPDATE votes SET condition_a = '', condition_b = replace(hex(zeroblob(50)), '0', 'x')");
+  e = test::input_error([&] { (void)store.all_votes(); });
+  EXPECT_THAT(e, HasSubstr("conditions '' and '" + std::string(40, 'x') + "…': expected"));
 }
 
+// SQLite failing on a call (a trigger here, as a full disk or an I/O error would) is a
+// StoreError naming the database with SQLite's code; the vote's transaction is rolled back.
 TEST(Store, ADatabaseFailureIsAStoreErrorAndNothingIsStored) {
   test::TempDir dir;
   const fs::path path = dir / "votes.sqlite";
@@ -419,6 +421,8 @@ TEST(Store, ADatabaseFailureIsAStoreErrorAndNothingIsStored) {
   EXPECT_FALSE(StoreError("x", SQLITE_IOERR_FSYNC).busy());
 }
 
+// 8 threads share one Store: each adds a participant and records 200 votes, sending every 10th
+// twice. Every vote is recorded exactly once, the numbers are 0 … 7.
 TEST(Store, ConcurrentThreadsOnOneStore) {
   constexpr int kThreads = 8;
   constexpr int kVotes = 200;

@@ -49,11 +49,17 @@ const char* to_string(UpAxis axis) noexcept;
 /// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x" …; case-insensitive). Throws OptionError.
 UpAxis parse_up_axis(std::string_view text);
 
+/// The highest frame rate a motion may have, Hz. Capture systems record at most tens of kHz (at
+/// a reduced field of view); a rate beyond this comes from a corrupt or misread field (a frame
+/// time or time column not in seconds). The readers refuse it where the file states it;
+/// prepare() refuses a RawMotion built with one.
+inline constexpr double kMaxFrameRateHz = 1.0e6;
+
 /// Motion exactly as a file holds it. Readers fill this and never convert.
 struct RawMotion {
   std::string source;            ///< path of the file or folder read
   std::string format;            ///< e.g. "dance-folder"
-  double rate_hz = 0.0;          ///< frames per second, as stored (or as given by the user)
+  double rate_hz = 0.0;          ///< frames per second as stored (or given); ≤ kMaxFrameRateHz
   std::size_t frames = 0;        ///< frames really held by the file
   std::vector<std::string> names;  ///< one per stored point
   /// frames × points × 3, row-major (frame, point, xyz), in `unit`, axes as in the file.
