@@ -3,8 +3,10 @@
 // one raw HTTP request; "@TOKEN@" in it becomes the token of a participant created at start-up,
 // "@NEWTOKEN@" that of a participant created for this input (so that trials and votes are
 // reached, the first trials too, however many votes the fuzzer has cast), "@ADMIN@" the admin
-// token. The database grows as the
-// fuzzer adds participants and votes, as a real one does. KEYPOSE_FUZZ_VERBOSE=1 prints each
+// token. The database grows as the fuzzer adds participants and votes, as a real one does, up to
+// kNewParticipantsPerDatabase participants made for inputs; then the target goes on with a fresh
+// database (the admin pages list every participant: with tens of thousands of them most of the
+// target's time went there, 1 365 inputs/s falling to 44). KEYPOSE_FUZZ_VERBOSE=1 prints each
 // response (to see what a reproduced input did).
 //
 // Beyond the rule of fuzz_support.hpp: the server catches what a handler throws, so a handler's
@@ -33,13 +35,27 @@ void replace_all(std::string& text, const std::string& from, const std::string& 
   }
 }
 
+constexpr int kNewParticipantsPerDatabase = 2000;
+
 struct Fixture {
   keypose::study::Study study = keypose::fuzz::write_fixture_study("server");
-  keypose::study::Store store{keypose::fuzz::scratch_dir() / "server" / "votes.sqlite", study.id};
-  std::string token = store.add_participant(keypose::study::Consent::given).token;
+  std::unique_ptr<keypose::study::Store> store;
   std::unique_ptr<keypose::study::Server> server;
+  std::string token;           // "@TOKEN@": the participant made with the database
+  int new_participants = 0;    // "@NEWTOKEN@" participants in this database
 
-  Fixture() {
+  Fixture() { open_fresh_database(); }
+
+  void open_fresh_database() {
+    server.reset();
+    store.reset();
+    for (const char* suffix : {"", "-wal", "-shm"}) {
+      keypose::fuzz::remove_scratch(std::string("server/votes.sqlite") + suffix);
+    }
+    store = std::make_unique<keypose::study::Store>(
+        keypose::fuzz::scratch_dir() / "server" / "votes.sqlite", study.id);
+    token = store->add_participant(keypose::study::Consent::given).token;
+    new_participants = 0;
     keypose::study::ServeOptions options;
     options.admin_token = kAdminToken;
     options.log = [](const std::string& line) {
@@ -48,7 +64,7 @@ struct Fixture {
         std::abort();
       }
     };
-    server = std::make_unique<keypose::study::Server>(study, store, options);
+    server = std::make_unique<keypose::study::Server>(study, *store, options);
   }
 };
 
@@ -58,8 +74,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static Fixture fx;
   std::string request(keypose::fuzz::bytes(data, size));
   if (request.find("@NEWTOKEN@") != std::string::npos) {
+    if (fx.new_participants == kNewParticipantsPerDatabase) fx.open_fresh_database();
+    ++fx.new_participants;
     replace_all(request, "@NEWTOKEN@",
-                fx.store.add_participant(keypose::study::Consent::given).token);
+                fx.store->add_participant(keypose::study::Consent::given).token);
   }
   replace_all(request, "@TOKEN@", fx.token);
   replace_all(request, "@ADMIN@", kAdminToken);
