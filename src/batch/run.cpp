@@ -89,16 +89,20 @@ double number_from(const Json& j) { return j.is_number() ? j.get<double>() : kNa
 /// A count of an item record (absent: 0): a whole number from 0 to 2^53 (a double's exact
 /// integers); anything else would be converted out of range.
 std::size_t count_from(const Json& j, const char* key, const std::string& path) {
+  constexpr std::uint64_t kMax = std::uint64_t{1} << 53;
   const auto it = j.find(key);
   if (it == j.end()) return 0;
   if (it->is_number_unsigned()) {
     const auto n = it->get<std::uint64_t>();
-    if (n <= (std::uint64_t{1} << 53)) return static_cast<std::size_t>(n);
+    if (n <= kMax) return static_cast<std::size_t>(n);
   } else if (it->is_number()) {
     const double x = it->get<double>();
-    if (x >= 0.0 && x <= 9007199254740992.0 && x == std::floor(x)) return static_cast<std::size_t>(x);
+    if (x >= 0.0 && x <= static_cast<double>(kMax) && x == std::floor(x)) {
+      return static_cast<std::size_t>(x);
+    }
   }
-  throw InputError(path + ": " + key + " " + it->dump() + ": expected a whole number from 0 to 2^53");
+  throw InputError(path + ": " + key + " " + it->dump() +
+                   ": expected a whole number from 0 to 2^53");
 }
 
 std::string host_name() {
