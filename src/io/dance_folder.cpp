@@ -113,7 +113,21 @@ void read_xyz(const fs::path& file, const json& v, const std::string& where, dou
 
 }  // namespace
 
-motion::RawMotion read_dance_folder(const std::string& dir_string) {
+const char* to_string(DanceClock clock) noexcept {
+  switch (clock) {
+    case DanceClock::span: return "span";
+    case DanceClock::nominal: return "nominal";
+  }
+  return "?";
+}
+
+DanceClock parse_dance_clock(std::string_view text) {
+  if (text == "span") return DanceClock::span;
+  if (text == "nominal") return DanceClock::nominal;
+  throw OptionError("dance_clock: expected span or nominal, got \"" + std::string(text) + "\"");
+}
+
+motion::RawMotion read_dance_folder(const std::string& dir_string, DanceClock clock) {
   const fs::path dir(dir_string);
   std::error_code ec;
   if (!fs::exists(dir, ec)) throw InputError(dir.string() + ": no such folder");
@@ -232,6 +246,26 @@ motion::RawMotion read_dance_folder(const std::string& dir_string) {
     raw.warnings.push_back("the motion holds " + std::to_string(frames) +
                            " frames, more than end_position − start_position = " +
                            std::to_string(span));
+  }
+  raw.time_base.nominal_rate_hz = kDanceFolderRateHz;
+  raw.time_base.span_start_s = static_cast<double>(start) / kDanceFolderRateHz;
+  raw.time_base.span_end_s = static_cast<double>(end) / kDanceFolderRateHz;
+  raw.time_base.rule = to_string(DanceClock::nominal);
+  if (clock == DanceClock::span) {
+    const double span_rate = span > 0 ? kDanceFolderRateHz * static_cast<double>(frames) /
+                                            static_cast<double>(span)
+                                      : 0.0;
+    if (span > 0 && std::abs(span_rate / kDanceFolderRateHz - 1.0) <= kDanceSpanMaxDeviation) {
+      raw.rate_hz = span_rate;
+      raw.time_base.rule = to_string(DanceClock::span);
+    } else {
+      std::ostringstream ss;
+      ss << config_path.string() << ": the span " << start << "–" << end << " ("
+         << span << " frames at 25 Hz) does not fit the " << frames
+         << " frames of skeletons.json (its rate would be " << span_rate
+         << " Hz): the frames are timed at the nominal 25 Hz";
+      raw.warnings.push_back(ss.str());
+    }
   }
 
   raw.audio_path = dance_folder_song(dir_string);

@@ -34,6 +34,10 @@ std::string lower_extension(const fs::path& p) {
   return ext;
 }
 
+nlohmann::ordered_json finite_or_null(double x) {
+  return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr);
+}
+
 }  // namespace
 
 const char* to_string(MotionFormat format) noexcept {
@@ -87,7 +91,8 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
   switch (format) {
     case MotionFormat::dance_folder: {
       const fs::path p(path);
-      raw = read_dance_folder(fs::is_directory(p, ec) ? path : p.parent_path().string());
+      raw = read_dance_folder(fs::is_directory(p, ec) ? path : p.parent_path().string(),
+                              options.dance_clock);
       break;
     }
     case MotionFormat::c3d: raw = read_c3d(path); break;
@@ -95,6 +100,7 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
     case MotionFormat::amc:
       raw = read_amc(path, options.rate_hz > 0.0 ? options.rate_hz : kAmcDefaultRate_hz,
                      options.asf_path);
+      raw.time_base.rule = options.rate_hz > 0.0 ? "given" : "assumed";
       if (options.rate_hz == 0.0) {
         raw.warnings.emplace_back("AMC stores no frame rate: assuming CMU's 120 Hz (give the rate "
                                   "if the take is otherwise, e.g. 60 Hz for CMU subjects 60 and 61)");
@@ -108,6 +114,8 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
                            " Hz given, replacing the file's " + keypose::detail::shortest(raw.rate_hz) + " Hz");
     raw.facts.emplace_back("file_rate_hz", keypose::detail::shortest(raw.rate_hz));
     raw.rate_hz = options.rate_hz;
+    raw.time_base.rule = "given";
+    raw.time_base.nominal_rate_hz = options.rate_hz;
   }
   return raw;
 }
@@ -192,6 +200,11 @@ std::string describe_json(const motion::RawMotion& m) {
       {"format", m.format},
       {"frames", m.frames},
       {"rate_hz", m.rate_hz},
+      {"time_base",
+       {{"rule", m.time_base.rule},
+        {"nominal_rate_hz", m.time_base.nominal_rate_hz > 0.0 ? m.time_base.nominal_rate_hz : m.rate_hz},
+        {"span_start_s", finite_or_null(m.time_base.span_start_s)},
+        {"span_end_s", finite_or_null(m.time_base.span_end_s)}}},
       {"first_time_s", m.first_time_s},
       {"duration_s", duration},
       {"marker_count", points},

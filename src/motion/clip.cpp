@@ -122,6 +122,21 @@ double Clip::duration_s() const noexcept {
   return frames_ == 0 ? 0.0 : static_cast<double>(frames_ - 1) / rate_hz_;
 }
 
+Clip restamped(Clip clip, double rate_hz, double audio_offset_s, std::string rule) {
+  if (!(rate_hz > 0.0 && rate_hz <= kMaxFrameRateHz)) {
+    throw OptionError("restamped: the rate must be in (0, " +
+                      ::keypose::detail::shortest(kMaxFrameRateHz) + "] Hz, got " +
+                      ::keypose::detail::shortest(rate_hz));
+  }
+  if (!std::isfinite(audio_offset_s)) {
+    throw OptionError("restamped: the audio offset must be a finite number of seconds");
+  }
+  clip.rate_hz_ = rate_hz;
+  clip.audio_offset_s_ = audio_offset_s;
+  clip.time_base_.rule = std::move(rule);
+  return clip;
+}
+
 std::array<double, 3> Clip::centre(std::size_t f) const noexcept {
   std::array<double, 3> c{0.0, 0.0, 0.0};
   const double* p = positions_m_.data() + f * markers_ * 3;
@@ -533,6 +548,8 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   clip.source_ = raw.source;
   clip.format_ = raw.format;
   clip.rate_hz_ = raw.rate_hz;
+  clip.time_base_ = raw.time_base;
+  if (!(clip.time_base_.nominal_rate_hz > 0.0)) clip.time_base_.nominal_rate_hz = raw.rate_hz;
   clip.frames_ = raw.frames;
   clip.markers_ = points;
   clip.audio_offset_s_ = raw.audio_offset_s;

@@ -189,8 +189,13 @@ Result find_pauses(const motion::Clip& clip, const Options& options) {
   Result r;
   const std::size_t frames = clip.frames();
   const std::size_t markers = clip.markers();
-  r.velocity_half_window_frames = frames_for(options.velocity_window_s / 2.0, clip.rate_hz());
-  r.minimum_half_window_frames = frames_for(options.minimum_half_window_s, clip.rate_hz());
+  // Window lengths in frames follow the capture's nominal rate: a clock correction of a percent
+  // (a dance folder's span, the sync) must not change which frames a window spans — at 25 Hz,
+  // 0.1 s is 2.5 frames, and 24.84 Hz would round it to 2 instead of 3.
+  const double frame_rate = clip.time_base().nominal_rate_hz > 0.0 ? clip.time_base().nominal_rate_hz
+                                                                   : clip.rate_hz();
+  r.velocity_half_window_frames = frames_for(options.velocity_window_s / 2.0, frame_rate);
+  r.minimum_half_window_frames = frames_for(options.minimum_half_window_s, frame_rate);
 
   std::vector<double> w = options.weights;
   if (w.empty()) w.assign(markers, 1.0);

@@ -37,7 +37,17 @@ TEST(DanceFolder, ReadsEverySharedDance) {
     EXPECT_EQ(raw.frames, d.frames);
     EXPECT_EQ(raw.names.size(), kDanceFolderPoints);
     EXPECT_EQ(raw.names[7], "left_waist");
-    EXPECT_EQ(raw.rate_hz, 25.0);
+    // The span rule: the frames spread over start … end (0.1–1.0 % fewer than end − start here).
+    EXPECT_DOUBLE_EQ(raw.rate_hz, 25.0 * static_cast<double>(d.frames) / static_cast<double>(d.end - d.start));
+    EXPECT_EQ(raw.time_base.rule, "span");
+    EXPECT_EQ(raw.time_base.nominal_rate_hz, 25.0);
+    EXPECT_DOUBLE_EQ(raw.time_base.span_start_s, static_cast<double>(d.start) / 25.0);
+    EXPECT_DOUBLE_EQ(raw.time_base.span_end_s, static_cast<double>(d.end) / 25.0);
+    EXPECT_TRUE(raw.warnings.empty()) << raw.warnings.front();
+    const motion::RawMotion nominal = read_dance_folder((root / d.name).string(), DanceClock::nominal);
+    EXPECT_EQ(nominal.rate_hz, 25.0);
+    EXPECT_EQ(nominal.time_base.rule, "nominal");
+    EXPECT_EQ(nominal.positions, raw.positions);
     EXPECT_EQ(raw.unit, motion::LengthUnit::centimetre);
     EXPECT_EQ(raw.up_axis, motion::UpAxis::y);
     EXPECT_DOUBLE_EQ(raw.audio_offset_s, static_cast<double>(d.start) / 25.0);

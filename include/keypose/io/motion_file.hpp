@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "keypose/io/dance_folder.hpp"
 #include "keypose/motion/clip.hpp"
 
 namespace keypose::io {
@@ -19,6 +20,8 @@ struct ReadOptions {
   /// (AMC: 120 Hz, CMU's). Range 0 or (0, 10000].
   double rate_hz = 0.0;
   std::string asf_path;  ///< AMC: the skeleton file; "" = found beside the AMC
+  /// Dance folder: how its frames are timed against its song (DanceClock::span by default).
+  DanceClock dance_clock = DanceClock::span;
   void validate() const;
 };
 

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -55,11 +56,31 @@ UpAxis parse_up_axis(std::string_view text);
 /// prepare() refuses a RawMotion built with one.
 inline constexpr double kMaxFrameRateHz = 1.0e6;
 
+/// Where a motion's frame rate comes from, and what the file says of the song interval it
+/// covers (docs/formats.md, "Dance folder: time base").
+struct TimeBase {
+  /// "file" (the rate the file states), "given" (a rate given by the user, --rate-hz),
+  /// "assumed" (a format that stores none: AMC's CMU 120 Hz), "span"
+  /// (a dance folder: its frames spread over the song interval config.json names) or "nominal"
+  /// (a dance folder read at the format's 25 Hz).
+  std::string rule = "file";
+  /// The rate the format, the file or the user names (a dance folder's 25 Hz); equals the rate
+  /// but for "span" and after a sync correction. Windows counted in frames (the pause stage's)
+  /// follow it, so that a clock correction of a percent does not change them.
+  double nominal_rate_hz = 0.0;
+  /// The song interval the take covers, seconds of song time, when the files say (a dance
+  /// folder's start_position / 25 and end_position / 25); NaN otherwise.
+  double span_start_s = std::numeric_limits<double>::quiet_NaN();
+  double span_end_s = std::numeric_limits<double>::quiet_NaN();
+  friend bool operator==(const TimeBase&, const TimeBase&) = default;
+};
+
 /// Motion exactly as a file holds it. Readers fill this and never convert.
 struct RawMotion {
   std::string source;            ///< path of the file or folder read
   std::string format;            ///< e.g. "dance-folder"
   double rate_hz = 0.0;          ///< frames per second as stored (or given); ≤ kMaxFrameRateHz
+  TimeBase time_base;            ///< where rate_hz comes from (nominal_rate_hz 0 = rate_hz)
   std::size_t frames = 0;        ///< frames really held by the file
   std::vector<std::string> names;  ///< one per stored point
   /// frames × points × 3, row-major (frame, point, xyz), in `unit`, axes as in the file.
@@ -148,6 +169,9 @@ class Clip {
   const std::string& source() const noexcept { return source_; }
   const std::string& format() const noexcept { return format_; }
   double rate_hz() const noexcept { return rate_hz_; }
+  /// Where the rate comes from (TimeBase; nominal_rate_hz is always set, to rate_hz when the
+  /// file names no other).
+  const TimeBase& time_base() const noexcept { return time_base_; }
   std::size_t frames() const noexcept { return frames_; }
   std::size_t markers() const noexcept { return markers_; }
   double duration_s() const noexcept;
@@ -189,10 +213,12 @@ class Clip {
 
  private:
   friend Clip prepare(RawMotion raw, const PrepareOptions& options);
+  friend Clip restamped(Clip clip, double rate_hz, double audio_offset_s, std::string rule);
 
   std::string source_;
   std::string format_;
   double rate_hz_ = 0.0;
+  TimeBase time_base_;
   std::size_t frames_ = 0;
   std::size_t markers_ = 0;
   std::vector<double> positions_m_;
@@ -222,6 +248,13 @@ class Clip {
 /// its source; OptionError for options that do not fit it (a centre name that is not a point, a
 /// low-pass cutoff at or above rate / 2).
 Clip prepare(RawMotion raw, const PrepareOptions& options = {});
+
+/// The same clip on another clock: frame f at time f / rate_hz, frame 0 at song time
+/// audio_offset_s. What a sync correction does (the rate ratio and the offset between motion and
+/// song, docs/method.md "Sync"); positions, validity and everything else are unchanged.
+/// `rule` is recorded as the time base's rule (its nominal rate stays). Throws OptionError for a
+/// rate outside (0, kMaxFrameRateHz] or a non-finite offset.
+Clip restamped(Clip clip, double rate_hz, double audio_offset_s, std::string rule);
 
 /// The file axis that points up, as prepare() chooses it: `option` when given, else the file's
 /// unless it states none or the data contradicts it (then the detected one). Warnings (an
