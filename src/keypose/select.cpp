@@ -14,6 +14,11 @@ void Options::validate() const {
     ss << "window_s: must be in (0, 1] s, got " << window_s;
     throw OptionError(ss.str());
   }
+  if (!(std::isfinite(centre_s) && std::abs(centre_s) <= 0.5)) {
+    std::ostringstream ss;
+    ss << "window centre: must be within ±0.5 s of the beat, got " << centre_s;
+    throw OptionError(ss.str());
+  }
 }
 
 Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beats_s,
@@ -29,10 +34,13 @@ Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beat
   for (double b : beats_s) {
     if (!std::isfinite(b) || b < 0.0 || b > end_s) continue;
     ++r.beats_in_motion;
-    while (first < candidates.size() && candidates[first].time_s < b - options.window_s) ++first;
+    const double centre = b + options.centre_s;
+    while (first < candidates.size() && candidates[first].time_s < centre - options.window_s) {
+      ++first;
+    }
     std::vector<std::size_t> justified;
-    for (std::size_t c = first; c < candidates.size() && candidates[c].time_s <= b + options.window_s;
-         ++c) {
+    for (std::size_t c = first;
+         c < candidates.size() && candidates[c].time_s <= centre + options.window_s; ++c) {
       justified.push_back(c);
     }
     if (justified.empty()) {

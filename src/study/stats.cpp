@@ -232,6 +232,18 @@ double binomial_two_sided_p(std::int64_t k, std::int64_t n, double p0) {
   return std::min(1.0, sum);
 }
 
+double binomial_upper_p(std::int64_t k, std::int64_t n, double p) {
+  check_counts("binomial upper tail", k, n);
+  check_probability("binomial upper tail", "p", p);
+  if (k == 0) return 1.0;
+  if (p == 0.0) return 0.0;
+  if (p == 1.0) return 1.0;
+  // P(X ≥ k) = I_p(k, n − k + 1), the regularised incomplete beta function: no sum of terms,
+  // so tiny tails keep their relative accuracy.
+  const double kd = static_cast<double>(k);
+  return std::clamp(detail::incomplete_beta(kd, static_cast<double>(n) - kd + 1.0, p), 0.0, 1.0);
+}
+
 Interval clopper_pearson(std::int64_t k, std::int64_t n, double confidence) {
   check_counts("Clopper-Pearson interval", k, n);
   if (!(confidence > 0.0 && confidence < 1.0)) {

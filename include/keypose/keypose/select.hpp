@@ -17,6 +17,10 @@ struct Options {
   /// timing and the tracker's error, narrow enough (a fifth of a beat at 120 BPM) that a pause
   /// half-way between beats does not count. Range (0, 1] s.
   double window_s = 0.1;
+  /// Where the window is centred relative to its beat, seconds: 0 (default) is the paper's
+  /// rule; the dancer's own mean lead or lag (`--window-centre dancer`, docs/method.md) centres
+  /// it on where this dancer pauses. Range [−0.5, 0.5] s.
+  double centre_s = 0.0;
   void validate() const;
 };
 

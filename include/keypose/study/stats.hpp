@@ -32,6 +32,12 @@ double binomial_pmf(std::int64_t k, std::int64_t n, double p);
 /// 0 ≤ k ≤ n and p0 in [0, 1], else OptionError. n = 0 has no test: the result is NaN.
 double binomial_two_sided_p(std::int64_t k, std::int64_t n, double p0 = 0.5);
 
+/// The exact one-sided binomial test: P(X ≥ k) for X ~ Binomial(n, p), as the regularised
+/// incomplete beta function I_p(k, n − k + 1) (scipy.stats.binom.sf(k − 1, n, p)). 1 for k = 0.
+/// Used beyond the study too: the keypose evidence (keypose/evidence.hpp).
+/// 0 ≤ k ≤ n and p in [0, 1], else OptionError.
+double binomial_upper_p(std::int64_t k, std::int64_t n, double p);
+
 /// The Clopper–Pearson ("exact") interval of the proportion k/n at the given confidence level:
 /// lo = the (1 − c)/2 quantile of Beta(k, n − k + 1), hi = the (1 + c)/2 quantile of
 /// Beta(k + 1, n − k), found by a safeguarded Newton iteration on the regularised incomplete
