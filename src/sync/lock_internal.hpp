@@ -1,0 +1,16 @@
+// The energy lock of sync.hpp, shared by the sync and the beat level.
+#pragma once
+
+#include <cmath>
+
+#include "keypose/sync/sync.hpp"
+#include "sync/grid_internal.hpp"
+
+namespace keypose::sync::detail {
+
+/// The lock of the motion energy to cycles of `beats_per_cycle` beats of `grid`, over motion
+/// times [t_lo, t_hi) (sync.hpp, "energy lock").
+Lock energy_lock(const MotionSignal& motion, const Grid& grid, const Alignment& alignment,
+                 int beats_per_cycle, double t_lo = -INFINITY, double t_hi = INFINITY);
+
+}  // namespace keypose::sync::detail
