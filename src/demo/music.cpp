@@ -68,14 +68,17 @@ class Stereo {
 
   double rate_hz() const noexcept { return rate_hz_; }
   std::size_t frames() const noexcept { return left_.size(); }
-  /// Sample index of song time t (to the nearest sample).
-  std::size_t sample_of(double t_s) const noexcept {
-    return static_cast<std::size_t>(std::llround(t_s * rate_hz_));
+  /// Sample index of song time t (to the nearest sample; negative before the song starts).
+  std::int64_t sample_of(double t_s) const noexcept {
+    return static_cast<std::int64_t>(std::llround(t_s * rate_hz_));
   }
-  void add(std::size_t n, double value, const Pan& p) noexcept {
-    if (n >= left_.size()) return;
-    left_[n] += static_cast<float>(value * p.left);
-    right_[n] += static_cast<float>(value * p.right);
+  /// Adds to sample n0 + i; samples outside the song are dropped (an event that starts before
+  /// the song keeps its tail).
+  void add(std::int64_t n0, std::size_t i, double value, const Pan& p) noexcept {
+    const std::int64_t n = n0 + static_cast<std::int64_t>(i);
+    if (n < 0 || static_cast<std::size_t>(n) >= left_.size()) return;
+    left_[static_cast<std::size_t>(n)] += static_cast<float>(value * p.left);
+    right_[static_cast<std::size_t>(n)] += static_cast<float>(value * p.right);
   }
   std::vector<float>& left() noexcept { return left_; }
   std::vector<float>& right() noexcept { return right_; }
@@ -154,7 +157,7 @@ class Wavetable {
 /// click for the beater.
 void add_kick(Stereo& out, double onset_s, double velocity, Random& rng) {
   const double sr = out.rate_hz();
-  const std::size_t n0 = out.sample_of(onset_s);
+  const std::int64_t n0 = out.sample_of(onset_s);
   const auto length = static_cast<std::size_t>(1.0 * sr);  // the body has decayed by 43 dB
   const Pan centre = pan(0.0);
   double phase = 0.0;
@@ -163,7 +166,7 @@ void add_kick(Stereo& out, double onset_s, double velocity, Random& rng) {
     const double f = 45.0 + 105.0 * std::exp(-t / 0.04);
     const double body = std::sin(phase) * (1.0 - std::exp(-t / 0.0005)) * std::exp(-t / 0.20);
     const double click = 0.25 * (2.0 * rng.uniform() - 1.0) * std::exp(-t / 0.0015);
-    out.add(n0 + i, kKickLevel * velocity * (body + click) * end_fade(i, length, sr), centre);
+    out.add(n0, i, kKickLevel * velocity * (body + click) * end_fade(i, length, sr), centre);
     phase += kTwoPi * f / sr;
   }
 }
@@ -172,7 +175,7 @@ void add_kick(Stereo& out, double onset_s, double velocity, Random& rng) {
 /// that, which leaves the hi-hat's band clear) plus two damped tones (the drum head).
 void add_snare(Stereo& out, double onset_s, Random& rng) {
   const double sr = out.rate_hz();
-  const std::size_t n0 = out.sample_of(onset_s);
+  const std::int64_t n0 = out.sample_of(onset_s);
   const auto length = static_cast<std::size_t>(0.35 * sr);
   const Pan p = pan(0.05);
   Biquad wires_hp = Biquad::high_pass(std::min(1200.0, 0.15 * sr), sr);
@@ -183,14 +186,14 @@ void add_snare(Stereo& out, double onset_s, Random& rng) {
     const double head = (std::sin(kTwoPi * 185.0 * t) + 0.6 * std::sin(kTwoPi * 330.0 * t)) * 0.45 *
                         std::exp(-t / 0.05);
     const double noise = 0.8 * wires_lp(wires_hp(2.0 * rng.uniform() - 1.0)) * std::exp(-t / 0.085);
-    out.add(n0 + i, kSnareLevel * attack * (head + noise) * end_fade(i, length, sr), p);
+    out.add(n0, i, kSnareLevel * attack * (head + noise) * end_fade(i, length, sr), p);
   }
 }
 
 /// Closed hi-hat: white noise through two high-pass sections, a very short decay.
 void add_hat(Stereo& out, double onset_s, double velocity, Random& rng) {
   const double sr = out.rate_hz();
-  const std::size_t n0 = out.sample_of(onset_s);
+  const std::int64_t n0 = out.sample_of(onset_s);
   const auto length = static_cast<std::size_t>(0.09 * sr);
   const Pan p = pan(0.35);
   const double cutoff = std::min(7500.0, 0.42 * sr);
@@ -200,14 +203,14 @@ void add_hat(Stereo& out, double onset_s, double velocity, Random& rng) {
     const double t = static_cast<double>(i) / sr;
     const double env =
         (1.0 - std::exp(-t / 0.0002)) * std::exp(-t / 0.02) * end_fade(i, length, sr);
-    out.add(n0 + i, kHatLevel * velocity * env * hp2(hp1(2.0 * rng.uniform() - 1.0)), p);
+    out.add(n0, i, kHatLevel * velocity * env * hp2(hp1(2.0 * rng.uniform() - 1.0)), p);
   }
 }
 
 /// Count-in click: a short, high, damped sine (higher on beat 1).
 void add_click(Stereo& out, double onset_s, bool accent) {
   const double sr = out.rate_hz();
-  const std::size_t n0 = out.sample_of(onset_s);
+  const std::int64_t n0 = out.sample_of(onset_s);
   const auto length = static_cast<std::size_t>(0.06 * sr);
   const double f = std::min(accent ? 2000.0 : 1500.0, 0.4 * sr);
   const Pan p = pan(-0.2);
@@ -215,7 +218,7 @@ void add_click(Stereo& out, double onset_s, bool accent) {
     const double t = static_cast<double>(i) / sr;
     const double env =
         (1.0 - std::exp(-t / 0.0003)) * std::exp(-t / 0.012) * end_fade(i, length, sr);
-    out.add(n0 + i, kClickLevel * (accent ? 1.0 : 0.7) * env * std::sin(kTwoPi * f * t), p);
+    out.add(n0, i, kClickLevel * (accent ? 1.0 : 0.7) * env * std::sin(kTwoPi * f * t), p);
   }
 }
 
@@ -229,7 +232,7 @@ struct ToneShape {
 void add_tone(Stereo& out, const Wavetable& wave, double onset_s, double length_s, double freq_hz,
               double level, const Pan& p, const ToneShape& shape) {
   const double sr = out.rate_hz();
-  const std::size_t n0 = out.sample_of(onset_s);
+  const std::int64_t n0 = out.sample_of(onset_s);
   const auto total = static_cast<std::size_t>((length_s + shape.release_s) * sr);
   const double step = freq_hz / sr;
   const double decay_per_sample = std::exp(-1.0 / (shape.decay_s * sr));
@@ -243,7 +246,7 @@ void add_tone(Stereo& out, const Wavetable& wave, double onset_s, double length_
       env *= 0.5 *
              (1.0 + std::cos(std::numbers::pi * std::min(1.0, (t - length_s) / shape.release_s)));
     }
-    out.add(n0 + i, level * env * wave.at(phase), p);
+    out.add(n0, i, level * env * wave.at(phase), p);
     phase += step;
     phase -= std::floor(phase);
     decay *= decay_per_sample;
@@ -253,12 +256,18 @@ void add_tone(Stereo& out, const Wavetable& wave, double onset_s, double length_
 }  // namespace
 
 std::vector<float> render_song(double tempo_bpm, double duration_s, double rate_hz,
-                               std::uint64_t seed) {
+                               std::uint64_t seed, const SongStyle& style) {
   assert(tempo_bpm > 0.0 && duration_s > 0.0 && rate_hz > 0.0);
-  const auto frames = static_cast<std::size_t>(std::ceil(duration_s * rate_hz));
+  assert(style.beats_per_bar == 3 || style.beats_per_bar == 4);
+  assert(style.time_scale > 0.0);
+  const double song_s = std::max(1.0, style.time_shift_s + style.time_scale * duration_s);
+  const auto frames = static_cast<std::size_t>(std::ceil(song_s * rate_hz));
   Stereo out(frames, rate_hz);
   Random rng(seed);
-  const double beat_s = 60.0 / tempo_bpm;
+  // Times on the song's clock.
+  const double beat_s = style.time_scale * 60.0 / tempo_bpm;
+  const auto at = [&](double dance_s) { return style.time_shift_s + style.time_scale * dance_s; };
+  const long per_bar = style.beats_per_bar;
 
   const Wavetable bass_wave({1.0, 0.55, 0.32, 0.20, 0.12, 0.07});
   const Wavetable chord_wave({1.0, 0.40, 0.22, 0.12, 0.06});
@@ -270,25 +279,41 @@ std::vector<float> render_song(double tempo_bpm, double duration_s, double rate_
   const double detune = std::pow(2.0, kChordDetuneCents / 1200.0);
 
   for (long k = 0;; ++k) {
-    const double t = static_cast<double>(k) * beat_s;
-    if (t >= duration_s) break;
-    const long bar = k / kBeatsPerBar;
-    const long beat_in_bar = k % kBeatsPerBar;
+    const double t = at(static_cast<double>(k) * 60.0 / tempo_bpm);
+    if (t >= song_s) break;
+    if (t + beat_s < 0.0) continue;  // before the song starts (a negative shift)
+    const long bar = k / per_bar;
+    const long beat_in_bar = k % per_bar;
     const bool count_in = bar < kCountInBars;
-    if (beat_in_bar == 0 || beat_in_bar == 2) add_kick(out, t, beat_in_bar == 0 ? 1.0 : 0.85, rng);
+    if (per_bar == 4) {
+      if (beat_in_bar == 0 || beat_in_bar == 2) add_kick(out, t, beat_in_bar == 0 ? 1.0 : 0.85, rng);
+    } else if (beat_in_bar == 0) {
+      add_kick(out, t, 1.0, rng);
+    }
     if (count_in) {
       add_click(out, t, beat_in_bar == 0);
       continue;
     }
-    if (beat_in_bar == 1 || beat_in_bar == 3) add_snare(out, t, rng);
+    const bool backbeat = per_bar == 4 ? (beat_in_bar == 1 || beat_in_bar == 3) : beat_in_bar != 0;
+    if (backbeat) add_snare(out, t, rng);
     add_hat(out, t, 1.0 + kHatVelocityJitter * rng.uniform(-1.0, 1.0), rng);
-    add_hat(out, t + 0.5 * beat_s,
-            kOffBeatHatVelocity * (1.0 + kHatVelocityJitter * rng.uniform(-1.0, 1.0)), rng);
+    const double off = t + 0.5 * beat_s;
+    if (style.eighth_accents) {
+      // The off-beat as loud as the beat: kick, snare and hat on every eighth note.
+      if (per_bar != 4 || (beat_in_bar != 0 && beat_in_bar != 2)) add_kick(out, t, 0.85, rng);
+      if (!backbeat) add_snare(out, t, rng);
+      add_kick(out, off, 0.85, rng);
+      add_snare(out, off, rng);
+      add_hat(out, off, 1.0 + kHatVelocityJitter * rng.uniform(-1.0, 1.0), rng);
+    } else {
+      add_hat(out, off, kOffBeatHatVelocity * (1.0 + kHatVelocityJitter * rng.uniform(-1.0, 1.0)),
+              rng);
+    }
     const auto chord = static_cast<std::size_t>((bar - kCountInBars) % 4);
     const int bass_note = kBassRoots[chord] + kBassLine[static_cast<std::size_t>(beat_in_bar)];
     add_tone(out, bass_wave, t, 0.85 * beat_s, midi_hz(bass_note), kBassLevel, centre, bass_shape);
     if (beat_in_bar == 0) {
-      const double bar_s = kBeatsPerBar * beat_s;
+      const double bar_s = static_cast<double>(per_bar) * beat_s;
       for (int note : kChords[chord]) {
         const double f = midi_hz(note);
         add_tone(out, chord_wave, t, bar_s, f / detune, kChordLevel, chord_left, chord_shape);

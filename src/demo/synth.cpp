@@ -83,6 +83,11 @@ void DemoOptions::validate() const {
     throw OptionError(ss.str());
   }
   check_range("marker_noise_m", marker_noise_m, 0.0, 0.05);
+  if (beats_per_bar != 3 && beats_per_bar != 4) {
+    throw OptionError("beats_per_bar: must be 3 or 4, got " + std::to_string(beats_per_bar));
+  }
+  check_range("song_offset_error_s", song_offset_error_s, -5.0, 5.0);
+  check_range("song_drift", song_drift, -0.05, 0.05);
 }
 
 Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
@@ -130,8 +135,13 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
 
   // ---- Music ------------------------------------------------------------------------------------
   const double song_s = offset_s + static_cast<double>(frames) / rate + kSongTailS;
+  detail::SongStyle style;
+  style.beats_per_bar = options.beats_per_bar;
+  style.eighth_accents = options.eighth_accents;
+  style.time_shift_s = options.song_offset_error_s;
+  style.time_scale = 1.0 + options.song_drift;
   const std::vector<float> song = detail::render_song(
-      options.tempo_bpm, song_s, options.audio_rate_hz, options.seed ^ kAudioSeedSalt);
+      options.tempo_bpm, song_s, options.audio_rate_hz, options.seed ^ kAudioSeedSalt, style);
   audio::write_wav((fs::path(dir) / "audio.wav").string(), song, detail::kSongChannels,
                    options.audio_rate_hz);
 
@@ -139,6 +149,13 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
   Truth truth;
   truth.tempo_bpm = options.tempo_bpm;
   truth.audio_offset_s = offset_s;
+  truth.beats_per_bar = options.beats_per_bar;
+  truth.song_offset_error_s = options.song_offset_error_s;
+  truth.song_drift = options.song_drift;
+  // Song time of dance time d is shift + scale · d; motion frame 0 is at dance time offset_s, and
+  // one second of motion spans `scale` seconds of song.
+  truth.true_offset_s = options.song_offset_error_s + (1.0 + options.song_drift) * offset_s;
+  truth.true_rate_ratio = 1.0 / (1.0 + options.song_drift);
   const double half = choreo.hold_half_s();
   const auto first = static_cast<long>(std::ceil(offset_s / choreo.beat_period_s()));
   for (long k = first;; ++k) {
@@ -172,6 +189,12 @@ std::string truth_to_json(const Truth& truth, double rate_hz) {
       {"through_frames", truth.through_frames},
       {"audio_offset_s", truth.audio_offset_s},
       {"rate_hz", rate_hz},
+      {"beats_per_bar", truth.beats_per_bar},
+      {"sync",
+       {{"offset_error_s", truth.song_offset_error_s},
+        {"drift", truth.song_drift},
+        {"offset_s", truth.true_offset_s},
+        {"rate_ratio", truth.true_rate_ratio}}},
   };
   return doc.dump(2) + "\n";
 }

@@ -742,7 +742,11 @@ TEST(SynthDemo, TruthToJsonHasTheDocumentedKeys) {
   EXPECT_EQ(j.at("through_frames").get<std::vector<std::size_t>>(), t.through_frames);
   EXPECT_DOUBLE_EQ(j.at("audio_offset_s").get<double>(), 1.5);
   EXPECT_DOUBLE_EQ(j.at("rate_hz").get<double>(), 25.0);
-  EXPECT_EQ(j.size(), 6u);
+  EXPECT_EQ(j.at("beats_per_bar").get<int>(), 4);
+  EXPECT_DOUBLE_EQ(j.at("sync").at("offset_error_s").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("sync").at("drift").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("sync").at("rate_ratio").get<double>(), 1.0);
+  EXPECT_EQ(j.size(), 8u);
 }
 
 TEST(SynthDemo, DefaultOptionsAreValid) { EXPECT_NO_THROW(DemoOptions{}.validate()); }

@@ -21,6 +21,18 @@ struct DemoOptions {
   double audio_rate_hz = 44100.0;  ///< [8000, 192000]
   double marker_noise_m = 0.004;   ///< standard deviation of per-marker noise; [0, 0.05]
   std::uint64_t seed = 20101;      ///< random seed (noise, sway)
+  /// Beats per bar of the song: 4 (default) or 3 (a waltz: kick on 1, snare on 2 and 3). The
+  /// choreography's 12-beat cycle fits both.
+  int beats_per_bar = 4;
+  /// Every eighth note of the song accented alike (kick, snare and hat on each): the music alone
+  /// then suggests double time (as in some slow-waltz recordings); the dance keeps the beat.
+  bool eighth_accents = false;
+  /// The song is written this much late against the dance (s; negative: early) — a sync error
+  /// to recover (`--sync auto`). Range [−5, 5].
+  double song_offset_error_s = 0.0;
+  /// The song's clock runs this much slow against the dance's (its beat period is (1 + drift) ×
+  /// the dance's; negative: fast). Range [−0.05, 0.05].
+  double song_drift = 0.0;
   void validate() const;
 };
 
@@ -30,7 +42,15 @@ struct Truth {
   std::vector<double> beats_s;            ///< motion time of every beat inside the motion
   std::vector<std::size_t> keypose_frames;  ///< frames where a pose is held on a beat
   std::vector<std::size_t> through_frames;  ///< beat frames the figure moves through
-  double audio_offset_s = 0.0;            ///< song time of motion frame 0
+  double audio_offset_s = 0.0;            ///< song time of motion frame 0, as config.json says
+  int beats_per_bar = 4;
+  double song_offset_error_s = 0.0;       ///< the sync error written into the song
+  double song_drift = 0.0;
+  /// The alignment that undoes them: the song time of motion frame 0 and the clock ratio (motion
+  /// clock / song clock) a sync estimate should find (sync::Alignment). Without an error, they
+  /// are audio_offset_s and 1.
+  double true_offset_s = 0.0;
+  double true_rate_ratio = 1.0;
 };
 
 /// Writes a dance folder (skeletons.json, config.json, audio.wav) into `dir` and returns the
@@ -38,7 +58,8 @@ struct Truth {
 Truth write_demo_dance(const std::string& dir, const DemoOptions& options = {});
 
 /// The truth as JSON: {"tempo_bpm", "beats_s", "keyposes": {"frames": [...], "time_s": [...]},
-/// "through_frames", "audio_offset_s"}.
+/// "through_frames", "audio_offset_s", "rate_hz", "beats_per_bar", "sync": {"offset_error_s",
+/// "drift", "offset_s", "rate_ratio"}}.
 std::string truth_to_json(const Truth& truth, double rate_hz);
 
 }  // namespace keypose::demo
