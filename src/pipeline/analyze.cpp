@@ -1,5 +1,6 @@
 #include "keypose/pipeline/analyze.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -15,11 +16,67 @@ namespace keypose::pipeline {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// Makes `beats` the beats of `level` (a level other than the music's own): times, tempo, period,
+/// phase and a tempo curve of one point per beat (60 / the centred inter-beat interval).
+void use_level(beat::BeatResult& beats, const sync::Level& level) {
+  beats.beats_s = level.beats_s;
+  const std::vector<double>& b = beats.beats_s;
+  std::vector<double> intervals;
+  for (std::size_t i = 1; i < b.size(); ++i) intervals.push_back(b[i] - b[i - 1]);
+  if (!intervals.empty()) {
+    std::vector<double> sorted = intervals;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                     sorted.end());
+    beats.period_s = sorted[sorted.size() / 2];
+    beats.tempo_bpm = 60.0 / beats.period_s;
+  }
+  beats.phase_s = b.empty() ? 0.0 : b.front();
+  beats.tempo_curve.clear();
+  for (std::size_t i = 0; i < b.size() && b.size() >= 2; ++i) {
+    const std::size_t lo = i == 0 ? 0 : i - 1;
+    const std::size_t hi = i + 1 < b.size() ? i + 1 : i;
+    const double ibi = (b[hi] - b[lo]) / static_cast<double>(hi - lo);
+    beats.tempo_curve.push_back({b[i], 60.0 / ibi});
+  }
+  beats.downbeats_s.clear();
+  beats.beats_per_bar = 0;
+}
+
+/// What the CLI, the report and the batch summary say when the keyposes are not beat-locked.
+std::string not_locked_advice(const AnalyzeResult& r) {
+  std::ostringstream ss;
+  ss.precision(2);
+  const keypose::Evidence& e = r.evidence;
+  if (r.pauses.candidates.empty()) {
+    return "no pause candidates at all, so no keypose can be beat-locked: the motion never falls "
+           "below the energy threshold (try a higher --threshold-quantile or --threshold-m-s)";
+  }
+  ss << "not beat-locked beyond chance: " << static_cast<int>(std::lround(100.0 * e.observed_share))
+     << " % of the beats have a pause within ±" << e.window_s << " s, and "
+     << static_cast<int>(std::lround(100.0 * e.chance_share)) << " % would by chance (p "
+     << e.p_value << ")";
+  const sync::Measure& m = r.sync.measure;
+  if (m.bar.p_value < sync::kStrongP && m.bar.lock > m.beat.lock) {
+    ss << "; the motion follows a bar of " << m.bar.beats_per_cycle << " beats (lock " << m.bar.lock
+       << ") rather than the beat (lock " << m.beat.lock
+       << "): read these keyposes as moments of the bar, not of the beat";
+  }
+  ss << ". Try: check the song and its offset (--audio, --audio-offset-s; --sync auto estimates "
+        "them), --window-centre dancer (the window on this dancer's own timing), or a wider "
+        "--window-s";
+  return ss.str();
+}
+
+}  // namespace
+
 void AnalyzeOptions::validate() const {
   read.validate();
   prepare.validate();
   beat.validate();
   keypose.validate();
+  sync.validate();
   if (audio_offset_s && !std::isfinite(*audio_offset_s)) {
     throw OptionError("audio_offset_s: must be a finite number of seconds");
   }
@@ -96,14 +153,60 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
     ss << "the motion starts " << -r.audio.offset_s << " s before the song: no beats there";
     r.warnings.push_back("audio: " + ss.str());
   }
+  r.pauses = pause::find_pauses(clip, options.pause);
+
+  // The metrical levels the music offers (the sync also tries the pauses on them).
+  sync::LevelOptions level_options;
+  level_options.mode = options.beat.tempo_hint_bpm > 0.0 ? sync::LevelMode::music : options.beat_level;
+  level_options.min_bpm = options.beat.min_bpm;
+  level_options.max_bpm = options.beat.max_bpm;
+  level_options.keypose_window_s = options.keypose.window_s;
+  std::vector<sync::Level> levels = sync::metrical_levels(r.beats, level_options);
+  std::vector<std::vector<double>> other_grids;
+  for (std::size_t i = 1; i < levels.size(); ++i) {
+    if (levels[i].allowed) other_grids.push_back(levels[i].beats_s);
+  }
+
+  // One clock for motion and song: measure, estimate, apply what the evidence supports.
+  sync::Options sync_options = options.sync;
+  sync_options.keypose_window_s = options.keypose.window_s;
+  const sync::Alignment given{r.audio.offset_s, 1.0};
+  r.sync = sync::synchronise(clip, r.pauses, r.beats.beats_s, given, sync_options, other_grids);
+  if (r.sync.applied) {
+    const double rate_hz = clip.rate_hz() * r.sync.used.rate_ratio;
+    std::string rule = clip.time_base().rule;
+    clip = motion::restamped(std::move(clip), rate_hz, r.sync.used.offset_s, std::move(rule));
+    r.audio.offset_s = r.sync.used.offset_s;
+    r.pauses = pause::find_pauses(clip, options.pause);  // the energies are speeds: the clock counts
+  }
+  for (const auto& w : r.sync.warnings) r.warnings.push_back("sync: " + w);
+  const sync::Alignment used{r.audio.offset_s, 1.0};
+
+  // The beat level the motion supports.
+  r.level = sync::choose_level(clip, r.pauses, r.beats, std::move(levels), used, level_options);
+  if (options.beat.tempo_hint_bpm > 0.0) {
+    r.level.reason = "the music's level: a tempo hint was given (--tempo-hint-bpm)";
+  }
+  if (r.level.chosen != 0) use_level(r.beats, r.level.levels[r.level.chosen]);
+  r.sync.measure = sync::measure(sync::motion_signal(clip, r.pauses), r.beats.beats_s, used,
+                                 sync_options.window_s);
+
   for (double b : r.beats.beats_s) {
     const double t = b - r.audio.offset_s;
     if (t >= 0.0 && t <= clip.duration_s()) r.beats_motion_s.push_back(t);
   }
 
-  r.pauses = pause::find_pauses(clip, options.pause);
   for (const auto& w : r.pauses.warnings) r.warnings.push_back("pause: " + w);
-  r.keyposes = keypose::select_keyposes(clip, r.beats_motion_s, r.pauses.candidates, options.keypose);
+  keypose::Options keypose_options = options.keypose;
+  if (options.window_on_dancer && std::isfinite(r.sync.measure.lag_s)) {
+    keypose_options.centre_s = std::clamp(r.sync.measure.lag_s, -0.5, 0.5);
+  }
+  r.options.keypose = keypose_options;
+  r.keyposes = keypose::select_keyposes(clip, r.beats_motion_s, r.pauses.candidates, keypose_options);
+  r.evidence = keypose::keypose_evidence(clip, r.beats_motion_s, r.pauses.candidates,
+                                         keypose_options.window_s, keypose_options.centre_s);
+  r.strengths = keypose::keypose_strengths(r.keyposes, r.pauses, keypose_options.centre_s);
+  if (!r.evidence.locked) r.warnings.push_back("keyposes: " + not_locked_advice(r));
 
   std::vector<std::size_t> frames;
   frames.reserve(r.keyposes.keyposes.size());

@@ -44,6 +44,10 @@ AnalyzeOptions AnalyzeSettings::options() const {
   require_one_of("--pose", pose, {"world", "relative", "heading"});
   require_one_of("--energy", energy, {"speed", "vector"});
   require_one_of("--gap-fill", gap_fill, {"none", "linear", "cubic"});
+  require_one_of("--dance-clock", dance_clock, {"span", "nominal"});
+  require_one_of("--sync", sync, {"auto", "off"});
+  require_one_of("--beat-level", beat_level, {"auto", "music"});
+  require_one_of("--window-centre", window_centre, {"beat", "dancer"});
   if (!up_axis.empty()) {
     require_one_of("--up-axis", up_axis, {"x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z"});
   }
@@ -65,6 +69,12 @@ AnalyzeOptions AnalyzeSettings::options() const {
   o.reduce.space = reduce::parse_pose_space(pose);
   o.reduce.dim = dim;
   o.keypose.window_s = window_s;
+  o.window_on_dancer = window_centre == "dancer";
+  o.sync.mode = sync::parse_mode(sync);
+  o.sync.search_s = sync_search_s;
+  o.sync.max_drift = sync_max_drift;
+  o.beat_level = sync::parse_level_mode(beat_level);
+  o.read.dance_clock = io::parse_dance_clock(dance_clock);
   o.beat.min_bpm = min_bpm;
   o.beat.max_bpm = max_bpm;
   o.beat.tempo_hint_bpm = tempo_hint_bpm;

@@ -196,8 +196,24 @@ TEST(Cli, AnalyzeASharedDance) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(test::read_text(tmp / "out" / "result.json"));
   EXPECT_EQ(j["frames"], 1430);
-  EXPECT_EQ(j["rate_hz"], 25.0);
+  // The span rule: 1430 frames over start_position 0 … end_position 1439 (docs/formats.md).
+  EXPECT_DOUBLE_EQ(j["input"]["motion"]["rate_hz"].get<double>(), 25.0 * 1430.0 / 1439.0);
+  EXPECT_EQ(j["input"]["motion"]["time_base"]["rule"], "span");
+  EXPECT_EQ(j["input"]["motion"]["time_base"]["nominal_rate_hz"], 25.0);
+  EXPECT_DOUBLE_EQ(j["input"]["motion"]["time_base"]["span_end_s"].get<double>(), 1439.0 / 25.0);
+  // The rate used is the effective one: the reader's, times the sync's ratio.
+  EXPECT_DOUBLE_EQ(j["rate_hz"].get<double>(),
+                   25.0 * 1430.0 / 1439.0 * j["sync"]["rate_ratio"].get<double>());
   EXPECT_GT(j["keyposes"].size(), 0u);
+  EXPECT_THAT(r.out, HasSubstr("clock    span: nominal 25 Hz, song 0.00–57.56 s (1439 frames at 25 Hz)"));
+
+  const auto nominal =
+      run_cli("analyze " + q(dir) + " --dance-clock nominal --sync off --out " + q(tmp / "nominal"));
+  ASSERT_EQ(nominal.exit_code, 0) << nominal.err;
+  const auto n = nlohmann::json::parse(test::read_text(tmp / "nominal" / "result.json"));
+  EXPECT_EQ(n["rate_hz"], 25.0);
+  EXPECT_EQ(n["input"]["motion"]["time_base"]["rule"], "nominal");
+  EXPECT_EQ(n["sync"]["applied"], false);
 }
 
 }  // namespace

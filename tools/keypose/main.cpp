@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstddef>
 #include <cstdint>
@@ -97,6 +98,33 @@ struct AnalyzeFlags {
     cmd.add_option("--dim", s.dim, "Latent dimension d (the paper's choice: 3)")->capture_default_str();
     cmd.add_option("--window-s", s.window_s, "A candidate within ± this of a beat makes a keypose (s)")
         ->capture_default_str();
+    cmd.add_option("--window-centre", s.window_centre,
+                   "Centre of the keypose window: beat (the paper's rule) | dancer (the beat plus "
+                   "this dancer's own mean lead or lag, measured on the pauses)")
+        ->check(CLI::IsMember({"beat", "dancer"}))
+        ->capture_default_str();
+    cmd.add_option("--dance-clock", s.dance_clock,
+                   "Dance folder: span (its frames spread over the song interval config.json names) "
+                   "| nominal (exactly 25 Hz from start_position)")
+        ->check(CLI::IsMember({"span", "nominal"}))
+        ->capture_default_str();
+    cmd.add_option("--sync", s.sync,
+                   "auto: estimate the offset and the drift between motion and song from the dance "
+                   "and apply them when the evidence is strong | off: use the files' (or "
+                   "--audio-offset-s) as they are; the sync is measured either way")
+        ->check(CLI::IsMember({"auto", "off"}))
+        ->capture_default_str();
+    cmd.add_option("--sync-search-s", s.sync_search_s,
+                   "The offset is searched within ± this of the given one (s; 0 = one beat)")
+        ->capture_default_str();
+    cmd.add_option("--sync-max-drift", s.sync_max_drift,
+                   "Clock ratios within 1 ± this are searched (0.03 = ±3 %; 0 = offset only)")
+        ->capture_default_str();
+    cmd.add_option("--beat-level", s.beat_level,
+                   "auto: the metrical level (×½, ×2, ×⅔, ×3/2 of the music's tempo) the motion "
+                   "supports, among those the music allows | music: the music's own")
+        ->check(CLI::IsMember({"auto", "music"}))
+        ->capture_default_str();
     cmd.add_option("--min-bpm", s.min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
     cmd.add_option("--max-bpm", s.max_bpm, "Fastest tempo searched (BPM)")->capture_default_str();
     cmd.add_option("--tempo-hint-bpm", s.tempo_hint_bpm, "Expected tempo (BPM; 0 = none): a prior, not a constraint");
@@ -186,9 +214,43 @@ std::string pct(double x) {
   return buf;
 }
 
+// The clock: the motion's rate and where it comes from, and the sync between motion and song.
+void print_clock(const keypose::pipeline::AnalyzeResult& r) {
+  const keypose::motion::TimeBase& tb = r.clip.time_base();
+  std::printf("clock    %s", tb.rule.c_str());
+  if (tb.rule == "span" || tb.rule == "nominal") {
+    std::printf(": nominal %g Hz, song %.2f–%.2f s (%g frames at %g Hz)", tb.nominal_rate_hz,
+                tb.span_start_s, tb.span_end_s, std::round((tb.span_end_s - tb.span_start_s) * tb.nominal_rate_hz),
+                tb.nominal_rate_hz);
+  }
+  std::printf("\n");
+  const keypose::sync::Result& s = r.sync;
+  std::printf("sync     %s: %s\n", keypose::sync::to_string(s.mode), s.decision.c_str());
+  if (s.applied) {
+    std::printf("         applied: offset %.3f s (was %.3f s), clock ratio %.6f (%+.0f ppm); rate %g Hz\n",
+                s.used.offset_s, s.given.offset_s, s.used.rate_ratio, (s.used.rate_ratio - 1.0) * 1e6,
+                r.clip.rate_hz());
+  }
+}
+
+// How strongly the motion follows the beat, and the keypose evidence.
+void print_evidence(const keypose::pipeline::AnalyzeResult& r) {
+  const keypose::sync::Measure& m = r.sync.measure;
+  std::printf("lock     beat %.2f (p %.2g), bar of %d beats %.2f (p %.2g); pauses around the beat: R %.2f "
+              "(Rayleigh p %.2g), mean %+.0f ms\n",
+              m.beat.lock, m.beat.p_value, m.bar.beats_per_cycle, m.bar.lock, m.bar.p_value,
+              m.pauses_beat.resultant_length, m.pauses_beat.rayleigh_p,
+              std::isfinite(m.lag_s) ? 1000.0 * m.lag_s : 0.0);
+  const keypose::keypose::Evidence& e = r.evidence;
+  std::printf("evidence %s: %.0f %% of %zu beats have a pause in their window, %.0f %% by chance (p %.2g)\n",
+              e.locked ? "beat-locked" : "NOT beat-locked", 100.0 * e.observed_share, e.beats,
+              100.0 * e.chance_share, e.p_value);
+}
+
 void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string& out_dir) {
   std::printf("motion   %s: %zu frames at %g Hz (%zu valid), %zu markers\n", r.clip.source().c_str(),
               r.clip.frames(), r.clip.rate_hz(), r.clip.valid_frames(), r.clip.markers());
+  print_clock(r);
   std::printf("prepare  file in %s, up axis %s%s; %zu samples filled, %zu points dropped\n",
               keypose::motion::to_string(r.clip.source_unit()),
               keypose::motion::to_string(r.clip.up_axis()),
@@ -196,13 +258,18 @@ void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string&
               r.clip.dropped_points().size());
   std::printf("song     %s: %.1f s, offset %.2f s\n", r.audio.path.c_str(), r.audio.duration_s,
               r.audio.offset_s);
-  std::printf("tempo    %.1f BPM, %zu beats in the motion\n", r.beats.tempo_bpm, r.beats_motion_s.size());
+  std::printf("tempo    %.1f BPM, %zu beats in the motion", r.beats.tempo_bpm, r.beats_motion_s.size());
+  if (r.level.chosen != 0) {
+    std::printf(" (the music alone: %.1f BPM; %s)", r.level.tempo_music_bpm, r.level.reason.c_str());
+  }
+  std::printf("\n");
   std::printf("pauses   %zu candidates (%zu global, %zu local minima)\n", r.pauses.candidates.size(),
               r.pauses.minima_global, r.pauses.minima_local);
   std::printf("keyposes %zu (%.0f %% of the beats)\n", r.keyposes.keyposes.size(),
               r.beats_motion_s.empty() ? 0.0
                                        : 100.0 * static_cast<double>(r.keyposes.keyposes.size()) /
                                              static_cast<double>(r.beats_motion_s.size()));
+  print_evidence(r);
   std::printf("PCA      pose space %s, d = %zu\n", keypose::reduce::to_string(r.reduction.space),
               r.reduction.dim);
   std::printf("  basis       rho(1)  rho(2)  rho(3)  rho(4)  rho(5)   error_total_m  mean_marker_error_m\n");
@@ -435,6 +502,13 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   std::printf("truth    tempo %.1f BPM; %zu true keyposes, %zu found, %zu matched within ±1 frame: "
               "precision %.3f, recall %.3f\n",
               truth.tempo_bpm, s.truth, s.detected, s.matched, s.precision, s.recall);
+  if (truth.song_offset_error_s != 0.0 || truth.song_drift != 0.0) {
+    const keypose::sync::Alignment& u = result.sync.used;
+    std::printf("truth    sync: offset %.3f s (found %.3f s, %+.1f ms), clock ratio %.6f (found %.6f, "
+                "%+.0f ppm)\n",
+                truth.true_offset_s, u.offset_s, 1000.0 * (u.offset_s - truth.true_offset_s),
+                truth.true_rate_ratio, u.rate_ratio, (u.rate_ratio - truth.true_rate_ratio) * 1e6);
+  }
   print_report_path(out_dir, flags);
   return kExitOk;
 }
@@ -856,6 +930,18 @@ static int run(int argc, char** argv) {
   demo->add_option("--duration-s", demo_options.duration_s, "Length of the dance (s)")->capture_default_str();
   demo->add_option("--seed", demo_options.seed, "Random seed (noise, sway)")->capture_default_str();
   demo->add_option("--noise-m", demo_options.marker_noise_m, "Marker noise, standard deviation (m)")
+      ->capture_default_str();
+  demo->add_option("--beats-per-bar", demo_options.beats_per_bar, "Metre of the song: 3 (a waltz) or 4")
+      ->capture_default_str();
+  demo->add_flag("--eighth-accents", demo_options.eighth_accents,
+                 "Accent every eighth note of the song alike: the music alone suggests double time");
+  demo->add_option("--song-offset-error-s", demo_options.song_offset_error_s,
+                   "Write the song this much late against the dance (s; negative: early): a sync "
+                   "error for --sync auto to find")
+      ->capture_default_str();
+  demo->add_option("--song-drift", demo_options.song_drift,
+                   "Write the song on a clock this much slow (0.008 = its beats 0.8 % longer; "
+                   "negative: fast): a drift for --sync auto to find")
       ->capture_default_str();
   demo_flags.add_to(*demo, false);
 

@@ -8,10 +8,13 @@
 
 #include "keypose/beat/tracker.hpp"
 #include "keypose/io/motion_file.hpp"
+#include "keypose/keypose/evidence.hpp"
 #include "keypose/keypose/select.hpp"
 #include "keypose/motion/clip.hpp"
 #include "keypose/pause/energy.hpp"
 #include "keypose/reduce/pca.hpp"
+#include "keypose/sync/level.hpp"
+#include "keypose/sync/sync.hpp"
 
 namespace keypose::pipeline {
 
@@ -21,6 +24,15 @@ struct AnalyzeOptions {
   pause::Options pause;
   beat::TrackOptions beat;
   keypose::Options keypose;
+  /// The clock between motion and song: measured always, estimated and applied when the evidence
+  /// supports it (sync::Mode::automatic, the default; docs/method.md "Sync").
+  sync::Options sync;
+  /// The beat level the motion supports (sync::LevelMode::automatic, the default; the tempo
+  /// range is the tracker's). A tempo hint (beat.tempo_hint_bpm) keeps the music's level.
+  sync::LevelMode beat_level = sync::LevelMode::automatic;
+  /// Centre the keypose window on the dancer's own mean lead or lag (measured on the pauses at
+  /// the sync used) instead of on the beat (keypose.centre_s is then set by the analysis).
+  bool window_on_dancer = false;
   reduce::Options reduce;
   /// Song file; empty = the song found beside the motion (a dance folder's audio.*).
   std::string audio_path;
@@ -36,16 +48,22 @@ struct AudioFacts {
   double rate_hz = 0.0;
   int channels = 0;
   double duration_s = 0.0;
-  double offset_s = 0.0;  ///< song time of motion frame 0
+  double offset_s = 0.0;  ///< song time of motion frame 0, as used (after the sync)
 };
 
 struct AnalyzeResult {
-  motion::Clip clip;
+  motion::Clip clip;  ///< on the clock used (its rate is the effective one, after the sync)
   AudioFacts audio;
   pause::Result pauses;
-  beat::BeatResult beats;            ///< song time
+  /// The beats used (song time): the music's, or the level the motion supports (`level`); its
+  /// tempo_bpm is the chosen one. The music-only tempo is level.tempo_music_bpm.
+  beat::BeatResult beats;
   std::vector<double> beats_motion_s;  ///< beats in motion time inside the motion, ascending
+  sync::Result sync;                   ///< the clock between motion and song, and how it was found
+  sync::LevelChoice level;             ///< the beat level and why
   keypose::Result keyposes;
+  keypose::Evidence evidence;              ///< are the keyposes beat-locked beyond chance?
+  std::vector<keypose::Strength> strengths;  ///< one per keypose
   reduce::Result reduction;
   AnalyzeOptions options;
   std::vector<std::string> warnings;  ///< every stage's warnings, prefixed by the stage

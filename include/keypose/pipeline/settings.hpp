@@ -18,9 +18,13 @@ struct AnalyzeSettings {
   // Reading the motion.
   double rate_hz = io::ReadOptions{}.rate_hz;  ///< --rate-hz: frame rate, Hz; 0 = the file's
   std::string asf;                             ///< --asf: AMC skeleton; "" = beside the .amc
+  std::string dance_clock = io::to_string(io::DanceClock::span);  ///< --dance-clock: span | nominal
   // The song.
   std::string audio;                     ///< --audio: song file; "" = the one beside the motion
   std::optional<double> audio_offset_s;  ///< --audio-offset-s: song time of frame 0, s; unset = the files'
+  std::string sync = sync::to_string(sync::Options{}.mode);  ///< --sync: auto | off
+  double sync_search_s = sync::Options{}.search_s;  ///< --sync-search-s, s; 0 = ± one beat
+  double sync_max_drift = sync::Options{}.max_drift;  ///< --sync-max-drift: ratio; 0.03 = ±3 %
   // Preparation.
   std::size_t frozen_min_frames = motion::PrepareOptions{}.frozen_min_frames;  ///< --frozen-min-frames
   std::string up_axis;  ///< --up-axis: x | y | z | -x | -y | -z; "" = the file's, checked against the data
@@ -43,8 +47,10 @@ struct AnalyzeSettings {
   double max_bpm = beat::TrackOptions{}.max_bpm;                ///< --max-bpm, BPM
   double tempo_hint_bpm = beat::TrackOptions{}.tempo_hint_bpm;  ///< --tempo-hint-bpm, BPM; 0 = none
   bool constant_tempo = false;                                  ///< --constant-tempo
+  std::string beat_level = sync::to_string(sync::LevelMode::automatic);  ///< --beat-level: auto | music
   // Keyposes and PCA.
   double window_s = keypose::Options{}.window_s;  ///< --window-s, s
+  std::string window_centre = "beat";  ///< --window-centre: beat | dancer
   std::string pose = reduce::to_string(reduce::Options{}.space);  ///< --pose: world | relative | heading
   std::size_t dim = reduce::Options{}.dim;  ///< --dim
 
@@ -54,8 +60,12 @@ struct AnalyzeSettings {
   void for_each(F&& f) const {
     f("rate_hz", rate_hz);
     f("asf", asf);
+    f("dance_clock", dance_clock);
     f("audio", audio);
     f("audio_offset_s", audio_offset_s);
+    f("sync", sync);
+    f("sync_search_s", sync_search_s);
+    f("sync_max_drift", sync_max_drift);
     f("frozen_min_frames", frozen_min_frames);
     f("up_axis", up_axis);
     f("gap_fill", gap_fill);
@@ -75,7 +85,9 @@ struct AnalyzeSettings {
     f("max_bpm", max_bpm);
     f("tempo_hint_bpm", tempo_hint_bpm);
     f("constant_tempo", constant_tempo);
+    f("beat_level", beat_level);
     f("window_s", window_s);
+    f("window_centre", window_centre);
     f("pose", pose);
     f("dim", dim);
   }
