@@ -105,6 +105,10 @@
       blurb: 'Global energy E<sub>G</sub> and local energy E<sub>L</sub> (relative to the body centre) with their thresholds; ' +
         'pause candidates are local minima below a threshold, and a beat with a candidate near it is a keypose. ' +
         'Wheel to zoom, drag to pan, double-click to reset; click to move the player there.' },
+    { id: 'sync', tag: 'Evidence', title: 'Do the pauses follow the beat?',
+      blurb: 'Beyond the paper, which assumes it: where the pauses fall within the beat and within the bar (bars: the share of pauses per phase; dashed: ' +
+        'the level if their phases were uniform, i.e. chance; the bar starts at a beat the analysis counts from, not at a downbeat), how strongly the motion energy locks to the beat and to the bar over the take, ' +
+        'and the clock between motion and song (docs/method.md, “Sync” and “Keypose evidence”).' },
     { id: 'gallery', tag: 'Fig. 1', title: 'The keyposes',
       blurb: 'Each keypose seen from the front with its heading removed, all at the same scale. Click one to show it in the player.' },
     { id: 'latent', tag: 'Figs. 2–4', title: 'Low-dimensional representation',
@@ -186,6 +190,178 @@
       host.appendChild(box);
     }
     host.setAttribute('data-drawn', String(stats.length));
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  // Evidence: the pauses' phases, the locks over the take, the sync.
+
+  /** A histogram of phases over one cycle ([−½, ½) cycles) with the chance level. */
+  function phaseHistogram(stats, opts) {
+    const W = 420, H = 190, L = 44, R = 12, T = 22, B = 36;
+    const svg = svgEl('svg', { viewBox: '0 0 ' + W + ' ' + H, class: 'phase-plot', role: 'img', 'aria-label': opts.title });
+    const counts = (stats && Array.isArray(stats.histogram)) ? stats.histogram : [];
+    const n = counts.reduce((a, b) => a + b, 0);
+    const bins = counts.length;
+    svg.appendChild(svgEl('text', { x: L, y: 14, class: 'plot-title' })).textContent = opts.title;
+    if (!n || !bins) {
+      svg.appendChild(svgEl('text', { x: W / 2, y: H / 2, 'text-anchor': 'middle', class: 'plot-note' })).textContent = 'no pauses';
+      return { svg, drawn: 0 };
+    }
+    const shares = counts.map((c) => c / n);
+    const chance = 1 / bins;
+    const top = Math.max(chance * 1.6, ...shares) * 1.08;
+    const x = (i) => L + ((W - L - R) * i) / bins;
+    const y = (v) => T + (H - T - B) * (1 - v / top);
+    let drawn = 0;
+    for (let i = 0; i < bins; i++) {
+      const r = svgEl('rect', { x: x(i) + 0.5, y: y(shares[i]), width: Math.max(0.5, x(i + 1) - x(i) - 1), height: y(0) - y(shares[i]), class: 'phase-bar' });
+      const tip = svgEl('title');
+      const lo = -0.5 + i / bins, hi = lo + 1 / bins;
+      tip.textContent = (opts.unit(lo)) + ' … ' + opts.unit(hi) + ': ' + counts[i] + ' pauses (' + (100 * shares[i]).toFixed(1) + ' %)';
+      r.appendChild(tip);
+      svg.appendChild(r);
+      drawn++;
+    }
+    svg.appendChild(svgEl('line', { x1: L, x2: W - R, y1: y(chance), y2: y(chance), class: 'phase-chance' }));
+    const ct = svgEl('text', { x: W - R, y: y(chance) - 4, 'text-anchor': 'end', class: 'plot-note' });
+    ct.textContent = 'chance ' + (100 * chance).toFixed(1) + ' %';
+    svg.appendChild(ct);
+    svg.appendChild(svgEl('line', { x1: L, x2: W - R, y1: y(0), y2: y(0), class: 'axis' }));
+    for (const tick of opts.ticks) {
+      const xx = L + (W - L - R) * (tick.at + 0.5);
+      svg.appendChild(svgEl('line', { x1: xx, x2: xx, y1: y(0), y2: y(0) + 4, class: 'axis' }));
+      const t = svgEl('text', { x: xx, y: y(0) + 16, 'text-anchor': 'middle', class: 'tick' });
+      t.textContent = tick.label;
+      svg.appendChild(t);
+    }
+    const yl = svgEl('text', { x: 10, y: (T + H - B) / 2, transform: 'rotate(-90 10 ' + (T + H - B) / 2 + ')', 'text-anchor': 'middle', class: 'tick' });
+    yl.textContent = 'share of pauses';
+    svg.appendChild(yl);
+    if (isNum(stats.resultant_length)) {
+      const st = svgEl('text', { x: L + 4, y: T + 12, class: 'plot-note' });
+      st.textContent = 'R = ' + fmt(stats.resultant_length, 2) + ', Rayleigh p = ' + fmtP(stats.rayleigh_p);
+      svg.appendChild(st);
+    }
+    return { svg, drawn };
+  }
+
+  function fmtP(p) {
+    if (!isNum(p)) return '—';
+    if (p === 0) return '0';
+    return p >= 0.001 ? p.toPrecision(2) : p.toExponential(1);
+  }
+
+  /** Locks per window over the take: beat and bar, 0–1. */
+  function lockPlot(sync) {
+    const W = 860, H = 170, L = 44, R = 12, T = 22, B = 30;
+    const svg = svgEl('svg', { viewBox: '0 0 ' + W + ' ' + H, class: 'lock-plot', role: 'img', 'aria-label': 'Lock to the beat and to the bar over the take' });
+    const ws = Array.isArray(sync.windows) ? sync.windows : [];
+    svg.appendChild(svgEl('text', { x: L, y: 14, class: 'plot-title' })).textContent =
+      'Energy lock per window' + (ws.length ? ' (' + fmt(ws[0].end_s - ws[0].start_s, 0) + ' s)' : '') +
+      ': the beat, and the bar of ' + sync.beats_per_bar + ' beats';
+    if (!ws.length) return { svg, drawn: 0 };
+    const t1 = Math.max(...ws.map((w) => w.end_s));
+    const x = (t) => L + ((W - L - R) * t) / Math.max(1e-9, t1);
+    const y = (v) => T + (H - T - B) * (1 - v);
+    for (const v of [0, 0.5, 1]) {
+      svg.appendChild(svgEl('line', { x1: L, x2: W - R, y1: y(v), y2: y(v), class: v ? 'grid' : 'axis' }));
+      const t = svgEl('text', { x: L - 6, y: y(v) + 4, 'text-anchor': 'end', class: 'tick' });
+      t.textContent = String(v);
+      svg.appendChild(t);
+    }
+    const step = niceStep(t1, 8);
+    for (let t = 0; t <= t1 + 1e-9; t += step) {
+      const tt = svgEl('text', { x: x(t), y: H - 10, 'text-anchor': 'middle', class: 'tick' });
+      tt.textContent = t.toFixed(decimalsFor(step)) + ' s';
+      svg.appendChild(tt);
+    }
+    let lx = W - R - 170;
+    for (const [text, cls] of [['the beat', 'lock-beat'], ['the bar', 'lock-bar']]) {
+      svg.appendChild(svgEl('line', { x1: lx, x2: lx + 18, y1: 10, y2: 10, class: cls }));
+      const t = svgEl('text', { x: lx + 22, y: 14, class: 'tick' });
+      t.textContent = text;
+      svg.appendChild(t);
+      lx += 85;
+    }
+    let drawn = 0;
+    for (const [key, cls] of [['lock_beat', 'lock-beat'], ['lock_bar', 'lock-bar']]) {
+      let d = '';
+      for (const w of ws) {
+        if (!isNum(w[key])) continue;
+        d += (d ? 'L' : 'M') + x((w.start_s + w.end_s) / 2).toFixed(1) + ' ' + y(w[key]).toFixed(1);
+        drawn++;
+      }
+      svg.appendChild(svgEl('path', { d, class: cls }));
+    }
+    return { svg, drawn };
+  }
+
+  function drawSync(host, data) {
+    const r = data.result || {};
+    const s = r.sync;
+    const e = r.keypose_evidence;
+    if (!s || !e) {
+      note(host, 'This analysis has no sync measurement (written by an older keypose).');
+      host.setAttribute('data-drawn', '0');
+      return;
+    }
+    const pct = (x) => (isNum(x) ? (100 * x).toFixed(0) + ' %' : '—');
+    const verdict = el('div', { class: 'verdict ' + (e.locked ? 'locked' : 'not-locked'), role: 'note' });
+    const lag = s.lead_lag_ms;
+    const lagText = isNum(lag) ? (Math.abs(lag) < 0.5 ? 'on the beat' : Math.abs(lag).toFixed(0) + ' ms ' + (lag < 0 ? 'before' : 'after') + ' the beat') : '—';
+    let words;
+    if (e.locked) {
+      words = 'The keyposes are beat-locked: ' + pct(e.observed_share) + ' of the beats have a pause within ±' + fmt(e.window_s, 2) +
+        ' s, where ' + pct(e.chance_share) + ' would by chance (exact binomial p = ' + fmtP(e.p_value) + '). On average the pauses come ' + lagText + '.';
+    } else {
+      words = 'The keyposes are not beat-locked beyond chance: ' + pct(e.observed_share) + ' of the beats have a pause within ±' + fmt(e.window_s, 2) +
+        ' s, and ' + pct(e.chance_share) + ' would by chance (p = ' + fmtP(e.p_value) + ').';
+      if (isNum(s.lock_bar_p) && s.lock_bar_p < 0.001 && s.lock_bar > s.lock_beat) {
+        words += ' The motion follows a bar of ' + s.beats_per_bar + ' beats (lock ' + fmt(s.lock_bar, 2) + ') rather than the beat (lock ' +
+          fmt(s.lock_beat, 2) + '): read the keyposes as moments of the bar.';
+      }
+      words += ' Try: check the song and its offset (--audio-offset-s; --sync auto estimates it), --window-centre dancer, or a wider --window-s.';
+    }
+    verdict.appendChild(el('strong', { text: e.locked ? 'Beat-locked. ' : 'Not beat-locked. ' }));
+    verdict.appendChild(document.createTextNode(words));
+    host.appendChild(verdict);
+
+    const plots = el('div', { class: 'phase-plots' });
+    const period = s.beat_period_s;
+    const ms = (c, per) => (isNum(per) ? (c * per * 1000).toFixed(0) + ' ms' : c.toFixed(2));
+    const beatPlot = phaseHistogram(s.pauses_beat, {
+      title: 'Pauses around the beat',
+      unit: (c) => ms(c, period),
+      ticks: [{ at: -0.5, label: '−½ beat' }, { at: -0.25, label: '−¼' }, { at: 0, label: 'beat' }, { at: 0.25, label: '+¼' }, { at: 0.5, label: '+½' }],
+    });
+    const m = s.beats_per_bar || 1;
+    const barTicks = [];
+    for (let k = 0; k <= m; k++) barTicks.push({ at: -0.5 + k / m, label: k === 0 ? 'bar' : 'beat ' + k });
+    const barPlot = phaseHistogram(s.pauses_bar, {
+      title: 'Pauses around the bar of ' + m + ' beats',
+      unit: (c) => ms(c, isNum(period) ? period * m : NaN),
+      ticks: barTicks,
+    });
+    plots.appendChild(beatPlot.svg);
+    plots.appendChild(barPlot.svg);
+    host.appendChild(plots);
+    const locks = lockPlot(s);
+    host.appendChild(locks.svg);
+
+    const rows = [
+      ['Keyposes / beats', fmtInt(e.hits) + ' / ' + fmtInt(e.beats) + ' = ' + pct(e.observed_share), 'chance ' + pct(e.chance_share) + ', p = ' + fmtP(e.p_value)],
+      ['Lock to the beat', fmt(s.lock_beat, 2), 'Rayleigh p = ' + fmtP(s.lock_beat_p)],
+      ['Lock to the bar', fmt(s.lock_bar, 2) + ' (' + s.beats_per_bar + ' beats)', 'Rayleigh p = ' + fmtP(s.lock_bar_p)],
+      ['Pauses: lead / lag', isNum(lag) ? (lag >= 0 ? '+' : '') + lag.toFixed(0) + ' ms' : '—',
+        'R = ' + fmt(s.pauses_beat && s.pauses_beat.resultant_length, 2) + ', p = ' + fmtP(s.pauses_beat && s.pauses_beat.rayleigh_p)],
+      ['Tempo', fmt(r.tempo_bpm, 1) + ' BPM', isNum(r.tempo_music_bpm) && Math.abs(r.tempo_music_bpm - r.tempo_bpm) > 0.05
+        ? 'the music alone: ' + fmt(r.tempo_music_bpm, 1) + ' BPM' : 'the music\'s own level'],
+      ['Sync (' + s.mode + ')', s.applied ? 'applied: offset ' + (s.offset_change_ms >= 0 ? '+' : '') + fmt(s.offset_change_ms, 0) + ' ms, drift ' +
+        (s.drift_ppm >= 0 ? '+' : '') + fmt(s.drift_ppm, 0) + ' ppm' : 'not applied', s.decision || ''],
+    ];
+    if (r.tempo_choice && r.tempo_choice.reason) rows.push(['Beat level', fmtValue(r.tempo_choice.level), r.tempo_choice.reason]);
+    host.appendChild(el('div', { class: 'table-scroll' }, [table(null, rows, 'table1 evidence-table')]));
+    host.setAttribute('data-drawn', String(beatPlot.drawn + barPlot.drawn + locks.drawn));
   }
 
   // ---------------------------------------------------------------------------------------------
@@ -1214,6 +1390,7 @@
     };
     await run('summary', drawSummary);
     timeline = await run('timeline', drawTimeline);
+    await run('sync', drawSync);
     gallery = await run('gallery', drawGallery);
     await run('latent', drawLatent);
     await run('tables', drawTables);

@@ -31,6 +31,119 @@ ordered_json numbers(const std::vector<double>& v) {
   return a;
 }
 
+ordered_json lock_json(const sync::Lock& l) {
+  return {{"beats_per_cycle", l.beats_per_cycle},
+          {"lock", num(l.lock)},
+          {"p_value", num(l.p_value)},
+          {"cycles", l.cycles},
+          {"effective_cycles", num(l.effective_cycles)}};
+}
+
+ordered_json phases_json(const sync::PhaseStats& s, double period_s) {
+  return {{"n", s.n},
+          {"resultant_length", num(s.resultant_length)},
+          {"rayleigh_p", num(s.rayleigh_p)},
+          {"mean_phase", num(s.mean_phase)},
+          {"mean_phase_se", num(s.mean_phase_se)},
+          {"mean_offset_ms", num(s.mean_phase * period_s * 1000.0)},
+          {"histogram", s.histogram}};
+}
+
+ordered_json evidence_json(const keypose::Evidence& e) {
+  return {{"beats", e.beats},
+          {"hits", e.hits},
+          {"observed_share", num(e.observed_share)},
+          {"chance_share", num(e.chance_share)},
+          {"p_value", num(e.p_value)},
+          {"locked", e.locked},
+          {"window_s", num(e.window_s)},
+          {"centre_s", num(e.centre_s)}};
+}
+
+// result.json → sync (docs/output.md): the clock used and how it was found, and how strongly the
+// motion follows the beats at it.
+ordered_json sync_json(const pipeline::AnalyzeResult& r) {
+  const sync::Result& s = r.sync;
+  const sync::Measure& m = s.measure;
+  const sync::Estimate& e = s.estimate;
+  ordered_json bars = ordered_json::array();
+  for (const sync::Lock& l : m.bars) bars.push_back(lock_json(l));
+  ordered_json windows = ordered_json::array();
+  for (const sync::Window& w : m.windows) {
+    windows.push_back({{"start_s", num(w.start_s)},
+                       {"end_s", num(w.end_s)},
+                       {"lock_beat", num(w.beat.lock)},
+                       {"lock_beat_p", num(w.beat.p_value)},
+                       {"lock_bar", num(w.bar.lock)},
+                       {"lock_bar_p", num(w.bar.p_value)},
+                       {"candidates", w.candidates},
+                       {"lag_ms", num(w.lag_s * 1000.0)}});
+  }
+  const double period = m.beat_period_s;
+  return {
+      {"mode", sync::to_string(s.mode)},
+      {"applied", s.applied},
+      {"offset_s", num(s.used.offset_s)},
+      {"rate_ratio", num(s.used.rate_ratio)},
+      {"drift_ppm", num((s.used.rate_ratio - 1.0) * 1e6)},
+      {"given_offset_s", num(s.given.offset_s)},
+      {"offset_change_ms", num((s.used.offset_s - s.given.offset_s) * 1000.0)},
+      {"decision", s.decision},
+      {"estimate",
+       {{"basis", e.basis},
+        {"offset_s", num(e.alignment.offset_s)},
+        {"rate_ratio", num(e.alignment.rate_ratio)},
+        {"drift_ppm", num((e.alignment.rate_ratio - 1.0) * 1e6)},
+        {"offset_se_ms", num(e.offset_se_s * 1000.0)},
+        {"drift_se_ppm", num(e.rate_ratio_se * 1e6)},
+        {"beats_per_cycle", e.beats_per_cycle},
+        {"grid_period_s", num(e.grid_period_s)},
+        {"p_value", num(e.p_value)},
+        {"statistic_given", num(e.statistic_given)},
+        {"statistic", num(e.statistic)},
+        {"offset_at_bound", e.offset_at_bound},
+        {"drift_at_bound", e.drift_at_bound},
+        {"evidence_given", evidence_json(s.evidence_given)},
+        {"evidence_estimate", e.basis == "none" ? ordered_json(nullptr) : evidence_json(s.evidence_estimate)}}},
+      {"beat_period_s", num(period)},
+      {"lock_beat", num(m.beat.lock)},
+      {"lock_beat_p", num(m.beat.p_value)},
+      {"lock_bar", num(m.bar.lock)},
+      {"lock_bar_p", num(m.bar.p_value)},
+      {"beats_per_bar", m.bar.beats_per_cycle},
+      {"locks", {{"beat", lock_json(m.beat)}, {"bars", bars}}},
+      {"lead_lag_ms", num(m.lag_s * 1000.0)},
+      {"pauses_beat", phases_json(m.pauses_beat, period)},
+      {"pauses_bar", phases_json(m.pauses_bar, period * m.bar.beats_per_cycle)},
+      {"windows", windows},
+  };
+}
+
+ordered_json tempo_choice_json(const sync::LevelChoice& c) {
+  ordered_json levels = ordered_json::array();
+  for (const sync::Level& l : c.levels) {
+    levels.push_back({{"name", l.name},
+                      {"phase", num(l.phase)},
+                      {"tempo_bpm", num(l.tempo_bpm)},
+                      {"music_salience", num(l.music_salience)},
+                      {"onset_at_beats", num(l.onset_at_beats)},
+                      {"allowed", l.allowed},
+                      {"evidence_p", l.allowed ? num(l.evidence.p_value) : ordered_json(nullptr)},
+                      {"observed_share", l.allowed ? num(l.evidence.observed_share) : ordered_json(nullptr)},
+                      {"chance_share", l.allowed ? num(l.evidence.chance_share) : ordered_json(nullptr)},
+                      {"lock", l.allowed ? num(l.lock.lock) : ordered_json(nullptr)},
+                      {"lock_p", l.allowed ? num(l.lock.p_value) : ordered_json(nullptr)},
+                      {"lock_beats_per_cycle", l.lock.beats_per_cycle}});
+  }
+  return {{"mode", sync::to_string(c.mode)},
+          {"level", c.level},
+          {"basis", c.basis},
+          {"tempo_bpm", num(c.tempo_bpm)},
+          {"tempo_music_bpm", num(c.tempo_music_bpm)},
+          {"reason", c.reason},
+          {"levels", levels}};
+}
+
 ordered_json basis_json(const reduce::BasisResult* b) {
   if (b == nullptr) return nullptr;
   ordered_json contribution = ordered_json::array();
@@ -89,13 +202,19 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
                           {"energy_local_m_s", num(c.energy_local_m_s)}});
   }
   ordered_json keyposes = ordered_json::array();
-  for (const auto& k : r.keyposes.keyposes) {
+  for (std::size_t i = 0; i < r.keyposes.keyposes.size(); ++i) {
+    const auto& k = r.keyposes.keyposes[i];
     ordered_json frames = ordered_json::array();
-    for (std::size_t i : k.candidates) frames.push_back(r.pauses.candidates[i].frame);
+    for (std::size_t c : k.candidates) frames.push_back(r.pauses.candidates[c].frame);
+    const keypose::Strength st = i < r.strengths.size() ? r.strengths[i] : keypose::Strength{};
     keyposes.push_back({{"frame", k.frame},
                         {"time_s", num(k.time_s)},
                         {"beat_s", num(k.beat_s)},
-                        {"candidate_frames", frames}});
+                        {"candidate_frames", frames},
+                        {"depth", num(st.depth)},
+                        {"offset_ms", num(st.offset_s * 1000.0)},
+                        {"closeness", num(st.closeness)},
+                        {"strength", num(st.strength)}});
   }
 
   ordered_json weights = o.pause.weights.empty() ? ordered_json("uniform") : ordered_json(o.pause.weights);
@@ -114,6 +233,11 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
           {"names", clip.names()},
           {"centre_markers", clip.centre_markers()},
           {"rate_hz", clip.rate_hz()},
+          {"time_base",
+           {{"rule", clip.time_base().rule},
+            {"nominal_rate_hz", num(clip.time_base().nominal_rate_hz)},
+            {"span_start_s", num(clip.time_base().span_start_s)},
+            {"span_end_s", num(clip.time_base().span_end_s)}}},
           {"duration_s", num(clip.duration_s())},
           {"file_units", motion::to_string(clip.source_unit())},
           {"file_up_axis", motion::to_string(clip.source_up_axis())},
@@ -132,11 +256,15 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
       {"frames", clip.frames()},
       {"rate_hz", clip.rate_hz()},
       {"tempo_bpm", num(r.beats.tempo_bpm)},
+      {"tempo_music_bpm", num(r.level.tempo_music_bpm)},
+      {"tempo_choice", tempo_choice_json(r.level)},
       {"beat_period_s", num(r.beats.period_s)},
       {"beat_confidence", num(r.beats.confidence)},
       {"beats_s", numbers(r.beats_motion_s)},
       {"candidates", candidates},
       {"keyposes", keyposes},
+      {"sync", sync_json(r)},
+      {"keypose_evidence", evidence_json(r.evidence)},
       {"pose_space", reduce::to_string(r.reduction.space)},
       {"dim", r.reduction.dim},
       {"pca",
@@ -187,6 +315,13 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
         {"tempo_mode", beat::to_string(o.beat.mode)},
         {"tempo_hint_bpm", num(o.beat.tempo_hint_bpm)},
         {"window_s", num(o.keypose.window_s)},
+        {"window_centre", o.window_on_dancer ? "dancer" : "beat"},
+        {"window_centre_s", num(o.keypose.centre_s)},
+        {"dance_clock", io::to_string(o.read.dance_clock)},
+        {"sync", sync::to_string(o.sync.mode)},
+        {"sync_search_s", num(o.sync.search_s)},
+        {"sync_max_drift", num(o.sync.max_drift)},
+        {"beat_level", sync::to_string(o.beat_level)},
         {"pose", reduce::to_string(o.reduce.space)},
         {"dim", o.reduce.dim},
         {"audio_offset_s", o.audio_offset_s ? num(*o.audio_offset_s) : ordered_json(nullptr)}}},
