@@ -185,6 +185,18 @@ void fill_from(ItemRecord& r, const pipeline::AnalyzeResult& a) {
   r.keyposes = a.keyposes.keyposes.size();
   r.dim = a.reduction.dim;
   r.warnings = a.warnings.size();
+  r.tempo_music_bpm = a.level.tempo_music_bpm;
+  r.rate_hz = a.clip.rate_hz();
+  r.sync_applied = a.sync.applied;
+  r.sync_offset_change_ms = (a.sync.used.offset_s - a.sync.given.offset_s) * 1000.0;
+  r.sync_drift_ppm = (a.sync.used.rate_ratio - 1.0) * 1e6;
+  r.lock_beat = a.sync.measure.beat.lock;
+  r.lock_bar = a.sync.measure.bar.lock;
+  r.beats_per_bar = static_cast<std::size_t>(a.sync.measure.bar.beats_per_cycle);
+  r.evidence_p = a.evidence.p_value;
+  r.observed_share = a.evidence.observed_share;
+  r.chance_share = a.evidence.chance_share;
+  r.locked = a.evidence.locked;
   const auto* kb = a.reduction.keypose.get();
   const auto* ub = a.reduction.uniform.get();
   for (std::size_t d = 0; d < 5; ++d) {
@@ -285,6 +297,18 @@ std::string record_json(const ItemRecord& r) {
   j["error_keypose_m"] = number_or_null(r.error_keypose_m);
   j["error_uniform_m"] = number_or_null(r.error_uniform_m);
   j["error_ratio"] = number_or_null(r.error_ratio);
+  j["tempo_music_bpm"] = number_or_null(r.tempo_music_bpm);
+  j["rate_hz"] = number_or_null(r.rate_hz);
+  j["sync_applied"] = r.sync_applied;
+  j["sync_offset_change_ms"] = number_or_null(r.sync_offset_change_ms);
+  j["sync_drift_ppm"] = number_or_null(r.sync_drift_ppm);
+  j["lock_beat"] = number_or_null(r.lock_beat);
+  j["lock_bar"] = number_or_null(r.lock_bar);
+  j["beats_per_bar"] = r.beats_per_bar;
+  j["evidence_p"] = number_or_null(r.evidence_p);
+  j["observed_share"] = number_or_null(r.observed_share);
+  j["chance_share"] = number_or_null(r.chance_share);
+  j["locked"] = r.locked;
   j["warnings"] = r.warnings;
   j["wall_s"] = r.wall_s;
   j["inputs"] = r.inputs.empty() ? Json(nullptr) : Json::parse(r.inputs, nullptr, false);
@@ -321,6 +345,23 @@ ItemRecord read_record(const std::string& path) {
     r.error_keypose_m = number_from(j.at("error_keypose_m"));
     r.error_uniform_m = number_from(j.at("error_uniform_m"));
     r.error_ratio = number_from(j.at("error_ratio"));
+    // The clock and the evidence (absent from the records of older versions: undefined).
+    const auto optional_number = [&](const char* key) {
+      const auto it = j.find(key);
+      return it == j.end() ? kNaN : number_from(*it);
+    };
+    r.tempo_music_bpm = optional_number("tempo_music_bpm");
+    r.rate_hz = optional_number("rate_hz");
+    r.sync_applied = j.value("sync_applied", false);
+    r.sync_offset_change_ms = optional_number("sync_offset_change_ms");
+    r.sync_drift_ppm = optional_number("sync_drift_ppm");
+    r.lock_beat = optional_number("lock_beat");
+    r.lock_bar = optional_number("lock_bar");
+    r.beats_per_bar = j.contains("beats_per_bar") ? count_from(j, "beats_per_bar", path) : 0;
+    r.evidence_p = optional_number("evidence_p");
+    r.observed_share = optional_number("observed_share");
+    r.chance_share = optional_number("chance_share");
+    r.locked = j.value("locked", false);
     r.warnings = count_from(j, "warnings", path);
     r.wall_s = j.value("wall_s", 0.0);
     const Json& in = j.at("inputs");

@@ -44,6 +44,13 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 std::string pct(double v) { return std::isfinite(v) ? fixed(100.0 * v, 1) + " %" : "–"; }
+// "0.014", "3.2e-17": a p-value in two significant digits.
+std::string sci(double v) {
+  if (!std::isfinite(v)) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2g", v);
+  return buf;
+}
 
 bool is_ok(const ItemRecord& r) { return r.status == "ok"; }
 bool has_bases(const ItemRecord& r) {
@@ -98,7 +105,8 @@ const char* kCss =
     "body{font:14px/1.45 system-ui,sans-serif;margin:2em auto;max-width:1100px;padding:0 1em;color:#222}"
     "table{border-collapse:collapse;margin:.5em 0 1.5em}th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}"
     "th{background:#f3f3f3}td.l,th.l{text-align:left}tr.failed td{background:#fff0f0}"
-    "code{font-size:12px}.note{color:#555;font-size:13px}h2{margin-top:1.6em}";
+    "code{font-size:12px}.note{color:#555;font-size:13px}h2{margin-top:1.6em}"
+    ".warn{background:#fff7ed;border:1px solid #fdba74;border-radius:6px;padding:6px 10px;font-size:13px}";
 
 }  // namespace
 
@@ -194,7 +202,9 @@ std::string summary_csv(const std::vector<ItemRecord>& records) {
       "name,status,resumed,error_kind,error,motion,audio,frames,duration_s,tempo_bpm,beats,keyposes,dim,"
       "rho_keypose_1,rho_keypose_2,rho_keypose_3,rho_keypose_4,rho_keypose_5,"
       "rho_uniform_1,rho_uniform_2,rho_uniform_3,rho_uniform_4,rho_uniform_5,"
-      "error_keypose_m,error_uniform_m,error_ratio,warnings,wall_s\n";
+      "error_keypose_m,error_uniform_m,error_ratio,"
+      "tempo_music_bpm,rate_hz,sync_applied,sync_offset_change_ms,sync_drift_ppm,lock_beat,lock_bar,"
+      "beats_per_bar,evidence_p,observed_share,chance_share,locked,warnings,wall_s\n";
   const auto field = [](const std::string& s) {
     if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
     std::string q = "\"";
@@ -214,8 +224,19 @@ std::string summary_csv(const std::vector<ItemRecord>& records) {
     for (double v : r.rho_keypose) out += "," + report::number(v);
     for (double v : r.rho_uniform) out += "," + report::number(v);
     out += "," + report::number(r.error_keypose_m) + "," + report::number(r.error_uniform_m) + "," +
-           report::number(r.error_ratio) + "," + (ok ? std::to_string(r.warnings) : std::string()) + "," +
-           report::number(r.wall_s) + "\n";
+           report::number(r.error_ratio) + ",";
+    if (ok) {
+      out += report::number(r.tempo_music_bpm) + "," + report::number(r.rate_hz) + "," +
+             (r.sync_applied ? "1" : "0") + "," + report::number(r.sync_offset_change_ms) + "," +
+             report::number(r.sync_drift_ppm) + "," + report::number(r.lock_beat) + "," +
+             report::number(r.lock_bar) + "," + std::to_string(r.beats_per_bar) + "," +
+             report::number(r.evidence_p) + "," + report::number(r.observed_share) + "," +
+             report::number(r.chance_share) + "," + (r.locked ? "1" : "0") + "," +
+             std::to_string(r.warnings);
+    } else {
+      out += ",,,,,,,,,,,,";
+    }
+    out += "," + report::number(r.wall_s) + "\n";
   }
   return out;
 }
@@ -266,6 +287,33 @@ std::string corpus_html(const std::vector<ItemRecord>& records, const std::strin
        " analysed (" + std::to_string(c.resumed) + " from an earlier run), " + std::to_string(c.failed) +
        " failed; " + std::to_string(c.with_bases) +
        " with a keypose and a uniform basis (≥ 2 keyposes) enter Table 1. keypose " + ::keypose::version() + ".</p>\n";
+
+  // Beat-locking: which items' keyposes can be told from chance.
+  {
+    std::size_t ok_items = 0, locked = 0, applied = 0;
+    std::string unlocked;
+    for (const auto& rec : records) {
+      if (!is_ok(rec)) continue;
+      ++ok_items;
+      if (rec.locked) ++locked;
+      if (rec.sync_applied) ++applied;
+      if (!rec.locked && std::isfinite(rec.evidence_p)) {
+        if (!unlocked.empty()) unlocked += ", ";
+        unlocked += xml_escape(rec.name);
+      }
+    }
+    h += "<h2 id=\"evidence\">Are the keyposes beat-locked?</h2>\n<p class=\"note\">An item is beat-locked when the share "
+         "of its beats with a pause in their window exceeds the share expected if the pauses' phases were uniform (exact "
+         "binomial p &lt; 0.01; result.json → keypose_evidence). Beat-locked: " +
+         std::to_string(locked) + " of " + std::to_string(ok_items) + " items; the sync was corrected in " +
+         std::to_string(applied) + ".</p>\n";
+    if (!unlocked.empty()) {
+      h += "<p class=\"warn\">Not beat-locked (their keyposes cannot be told from chance): " + unlocked +
+           ". Their motion may follow the bar rather than the beat (see lock bar below), or the song may be offset or "
+           "another dance's: check the song and its offset, try <code>--sync auto</code>, <code>--window-centre "
+           "dancer</code> or a wider <code>--window-s</code>.</p>\n";
+    }
+  }
 
   // Table 1.
   h += "<h2 id=\"table1\">Table 1 over the corpus: cumulative contribution ratio ρ(d)</h2>\n"
@@ -341,14 +389,18 @@ std::string corpus_html(const std::vector<ItemRecord>& records, const std::strin
 
   // Every item.
   h += "<h2 id=\"items\">Items</h2>\n<table><tr><th class=\"l\">item</th><th class=\"l\">status</th><th>duration (s)</th>"
-       "<th>tempo (BPM)</th><th>keyposes</th><th>ρ(3) keypose</th><th>ρ(3) uniform</th><th>(d″ − d′) / d′</th>"
-       "<th>time (s)</th></tr>\n";
+       "<th>tempo (BPM)</th><th>keyposes</th><th>beat-locked (p)</th><th>lock beat / bar</th><th>sync</th>"
+       "<th>ρ(3) keypose</th><th>ρ(3) uniform</th><th>(d″ − d′) / d′</th><th>time (s)</th></tr>\n";
   for (const auto& rec : records) {
     const bool ok = is_ok(rec);
     h += std::string("<tr") + (ok ? "" : " class=\"failed\"") + "><td class=\"l\">" + xml_escape(rec.name) +
          "</td><td class=\"l\">" + xml_escape(rec.status) + (rec.resumed ? " (earlier run)" : "") + "</td><td>" +
          (ok ? fixed(rec.duration_s, 1) : "–") + "</td><td>" + (ok ? fixed(rec.tempo_bpm, 1) : "–") + "</td><td>" +
-         (ok ? std::to_string(rec.keyposes) : "–") + "</td><td>" + pct(ok ? rec.rho_keypose[2] : kNaN) +
+         (ok ? std::to_string(rec.keyposes) : "–") + "</td><td>" +
+         (ok && std::isfinite(rec.evidence_p) ? std::string(rec.locked ? "yes" : "<b>no</b>") + " (" + sci(rec.evidence_p) + ")" : "–") +
+         "</td><td>" + (ok ? fixed(rec.lock_beat, 2) + " / " + fixed(rec.lock_bar, 2) + " (" + std::to_string(rec.beats_per_bar) + ")" : "–") +
+         "</td><td>" + (ok && rec.sync_applied ? fixed(rec.sync_offset_change_ms, 0) + " ms, " + fixed(rec.sync_drift_ppm, 0) + " ppm" : "–") +
+         "</td><td>" + pct(ok ? rec.rho_keypose[2] : kNaN) +
          "</td><td>" + pct(ok ? rec.rho_uniform[2] : kNaN) + "</td><td>" + pct(ok ? rec.error_ratio : kNaN) + "</td><td>" + fixed(rec.wall_s, 1) +
          "</td></tr>\n";
   }

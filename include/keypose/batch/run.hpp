@@ -40,6 +40,19 @@ struct ItemRecord {
   double error_keypose_m = kUndefined;  ///< d′ = Σ_t ‖P^l(t) − P(t)‖ of the keypose basis (eq. 12), m; NaN if none
   double error_uniform_m = kUndefined;  ///< d″, the same for the uniform basis, m; NaN if none
   double error_ratio = kUndefined;      ///< (d″ − d′) / d′; NaN when undefined
+  // The clock and the evidence (result.json → sync, keypose_evidence, tempo_music_bpm).
+  double tempo_music_bpm = kUndefined;  ///< the music alone (tempo_bpm is the level chosen)
+  double rate_hz = kUndefined;          ///< the motion's effective rate (after the sync)
+  bool sync_applied = false;
+  double sync_offset_change_ms = kUndefined;  ///< the offset the sync applied (0 when none)
+  double sync_drift_ppm = kUndefined;         ///< the clock ratio applied, (ratio − 1) · 10⁶
+  double lock_beat = kUndefined;              ///< the motion energy's lock to the beat, [0, 1]
+  double lock_bar = kUndefined;               ///< and to its bar
+  std::size_t beats_per_bar = 0;
+  double evidence_p = kUndefined;             ///< keypose evidence: exact binomial p
+  double observed_share = kUndefined;         ///< beats with a pause in their window
+  double chance_share = kUndefined;           ///< the share expected by chance
+  bool locked = false;                        ///< the keyposes are beat-locked beyond chance
   std::size_t warnings = 0;      ///< count of the analysis's warnings (result.json lists them)
   double wall_s = 0.0;           ///< time the analysis took (of the run that did it), s
   std::string inputs;            ///< the fingerprint resume compares (JSON text; docs/batch.md)
