@@ -117,7 +117,8 @@ class Motion:
     def __len__(self) -> int: ...
 
 def read_motion(path: PathLike, *, rate_hz: float = 0.0, asf: PathLike | None = None,
-                frozen_min_frames: int = 2, up_axis: str | None = None,
+                dance_clock: Literal["span", "nominal"] = "span", frozen_min_frames: int = 2,
+                up_axis: str | None = None,
                 gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
                 lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "") -> Motion:
     """Reads any supported motion (dance folder, .c3d, .bvh, .amc, .trc, .csv) and prepares it."""
@@ -381,7 +382,11 @@ class Analysis:
               figures: Literal["none", "svg"] = "none") -> list[str]: ...
 
 def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
-            rate_hz: float = 0.0, asf: PathLike | None = None, audio_offset_s: float | None = None,
+            rate_hz: float = 0.0, asf: PathLike | None = None,
+            dance_clock: Literal["span", "nominal"] = "span", audio_offset_s: float | None = None,
+            sync: Literal["auto", "off"] = "auto", sync_search_s: float = 0.0,
+            sync_max_drift: float = 0.03, beat_level: Literal["auto", "music"] = "auto",
+            window_centre: Literal["beat", "dancer"] = "beat",
             frozen_min_frames: int = 2, up_axis: str | None = None,
             gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
             lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",
@@ -395,7 +400,11 @@ def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
     """The method end to end: exactly the dict of result.json."""
 
 def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
-             rate_hz: float = 0.0, asf: PathLike | None = None, audio_offset_s: float | None = None,
+             rate_hz: float = 0.0, asf: PathLike | None = None,
+             dance_clock: Literal["span", "nominal"] = "span", audio_offset_s: float | None = None,
+             sync: Literal["auto", "off"] = "auto", sync_search_s: float = 0.0,
+             sync_max_drift: float = 0.03, beat_level: Literal["auto", "music"] = "auto",
+             window_centre: Literal["beat", "dancer"] = "beat",
              frozen_min_frames: int = 2, up_axis: str | None = None,
              gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
              lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",

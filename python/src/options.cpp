@@ -117,6 +117,9 @@ const std::vector<Spec>& specs() {
                        "replace a file's wrong rate; 0 = the file's"));
     t.push_back(path("asf", &AnalyzeSettings::asf, Group::read,
                      "AMC: the skeleton file; None = the .asf beside the .amc"));
+    t.push_back(text("dance_clock", &AnalyzeSettings::dance_clock, Group::read,
+                     "dance folder: \"span\" (its frames spread over the song interval config.json "
+                     "names) | \"nominal\" (exactly 25 Hz)"));
     t.push_back({"audio_offset_s", Group::audio,
                  "song time (s) at which motion frame 0 plays; None = from the motion's files",
                  [](AnalyzeSettings& a, py::handle v) {
@@ -190,8 +193,21 @@ const std::vector<Spec>& specs() {
                    a.constant_tempo = py::cast<bool>(v);
                  },
                  [](const AnalyzeSettings& a) { return py::object(py::bool_(a.constant_tempo)); }});
+    t.push_back(text("beat_level", &AnalyzeSettings::beat_level, Group::sync,
+                     "\"auto\": the metrical level the motion supports among those the music allows "
+                     "| \"music\": the music's own"));
     t.push_back(number("window_s", &AnalyzeSettings::window_s, Group::keypose,
                        "a candidate within +- this of a beat makes a keypose, s"));
+    t.push_back(text("window_centre", &AnalyzeSettings::window_centre, Group::sync,
+                     "centre of the keypose window: \"beat\" (the paper's) | \"dancer\" (the beat "
+                     "plus this dancer's mean lead or lag)"));
+    t.push_back(text("sync", &AnalyzeSettings::sync, Group::sync,
+                     "\"auto\": estimate the offset and drift between motion and song and apply them "
+                     "when the evidence is strong | \"off\""));
+    t.push_back(number("sync_search_s", &AnalyzeSettings::sync_search_s, Group::sync,
+                       "the offset is searched within +- this of the given one, s (0 = one beat)"));
+    t.push_back(number("sync_max_drift", &AnalyzeSettings::sync_max_drift, Group::sync,
+                       "clock ratios within 1 +- this are searched (0.03 = 3 %)"));
     t.push_back(text("pose", &AnalyzeSettings::pose, Group::reduce,
                      "pose space for PCA: \"world\" | \"relative\" | \"heading\""));
     t.push_back(number("dim", &AnalyzeSettings::dim, Group::reduce, "latent dimension d (the paper's: 3)"));
