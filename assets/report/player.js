@@ -61,6 +61,9 @@
   const TRACK_COLOURS = { keypose: '#2563eb', original: '#1f2937', uniform: '#ea580c' };
   const PALETTE = ['#2563eb', '#ea580c', '#059669', '#9333ea', '#db2777', '#0891b2'];
   const BLIND_COLOUR = '#475569';
+  // Locked (the study's trials): every reconstruction in one colour, the original in another.
+  const LOCKED_COLOUR = BLIND_COLOUR;
+  const LOCKED_ORIGINAL_COLOUR = TRACK_COLOURS.original;
   const SVG_NS = 'http://www.w3.org/2000/svg';
   const GRID_STYLES = ['rgba(71, 85, 105, 0.30)', 'rgba(71, 85, 105, 0.17)', 'rgba(71, 85, 105, 0.07)'];
   const SHADOW = 'rgba(15, 23, 42, 0.10)';
@@ -148,8 +151,8 @@
     if (key === ' ' || key === 'Spacebar') p.toggle();
     else if (key === 'ArrowLeft') p.step(-1);
     else if (key === 'ArrowRight') p.step(1);
-    else if (key === 'k' || key === 'K') p.nextKeypose();
-    else if (key === 'j' || key === 'J') p.previousKeypose();
+    else if (!p.locked && (key === 'k' || key === 'K')) p.nextKeypose();
+    else if (!p.locked && (key === 'j' || key === 'J')) p.previousKeypose();
     else return;
     e.preventDefault();
   }
@@ -171,6 +174,12 @@
       if (!Array.isArray(data.tracks) || data.tracks.length === 0) {
         throw new Error('KeyposePlayer: PlayerData has no tracks');
       }
+      // Locked: the study's trial page (docs/study.md). The views show the data's order with the
+      // tracks' own labels, and nothing can change which figure a label names: no blind mode, no
+      // swap, no hidden labels; no keypose times (they are the method's output: a cue); one
+      // colour for every track but the original. Set by the option or by the data itself, so that
+      // a page cannot forget it; it cannot be undone.
+      this.locked = options.locked === true || data.locked === true;
       this.data = data;
       this.rate = rate;
       this.frames = frames;
@@ -198,12 +207,14 @@
       this.defaultOrder = order.length ? order : this.tracks.map((t) => t.id);
       this.original = this.byId.get('original') ||
         this.byId.get(this.defaultOrder[Math.floor(this.defaultOrder.length / 2)]);
-      this.keyposes = (data.keyposes_s || []).filter((x) => Number.isFinite(x)).slice().sort((a, b) => a - b);
+      this.keyposes = this.locked ? [] :
+        (data.keyposes_s || []).filter((x) => Number.isFinite(x)).slice().sort((a, b) => a - b);
 
       this.rng = mulberry32(options.seed === undefined ? 1 : Number(options.seed) | 0);
-      this.order = this.defaultOrder.slice();
+      this.order = this.locked ? Object.freeze(this.defaultOrder.slice()) : this.defaultOrder.slice();
       this.blind = false;
-      this.labels = options.labels === undefined ? true : !!options.labels;
+      this.labels = this.locked || options.labels === undefined ? true : !!options.labels;
+      this.draws = 0;
       this.speed = 1;
       this.time = 0;
       this.playing = false;
@@ -221,7 +232,7 @@
       this.buildDom(element);
       this.setupAudio(data.audio);
       if (options.speed !== undefined) this.setSpeed(options.speed);
-      if (options.blind) this.setBlind(true);
+      if (options.blind && !this.locked) this.setBlind(true);
       this.syncControls();
 
       players.push(this);
@@ -321,7 +332,7 @@
     // ---- DOM ------------------------------------------------------------------------------------
 
     buildDom(element) {
-      const root = el('div', { class: 'kp-player', tabindex: '-1' });
+      const root = el('div', { class: this.locked ? 'kp-player kp-locked' : 'kp-player', tabindex: '-1' });
       this.root = root;
       const views = el('div', { class: 'kp-views' });
       this.viewsEl = views;
@@ -329,26 +340,29 @@
       this.buildViews();
       root.appendChild(views);
 
-      // Scrub bar with the keypose times beneath it.
+      // Scrub bar with the keypose times beneath it (none when locked).
       const slider = el('input', {
         type: 'range', class: 'kp-slider', min: '0', max: String(this.frames - 1), step: '1', value: '0',
         'aria-label': 'Time', 'data-action': 'scrub',
       });
       this.slider = slider;
-      const ticks = document.createElementNS(SVG_NS, 'svg');
-      ticks.setAttribute('class', 'kp-ticks');
-      ticks.setAttribute('viewBox', '0 0 1000 10');
-      ticks.setAttribute('preserveAspectRatio', 'none');
-      ticks.setAttribute('aria-hidden', 'true');
-      const tickPath = document.createElementNS(SVG_NS, 'path');
-      let d = '';
-      for (const k of this.keyposes) {
-        const x = this.duration > 0 ? (k / this.duration) * 1000 : 0;
-        if (x >= 0 && x <= 1000) d += 'M' + x.toFixed(2) + ' 0V10';
+      const scrub = el('div', { class: 'kp-scrub' }, [slider]);
+      if (!this.locked) {
+        const ticks = document.createElementNS(SVG_NS, 'svg');
+        ticks.setAttribute('class', 'kp-ticks');
+        ticks.setAttribute('viewBox', '0 0 1000 10');
+        ticks.setAttribute('preserveAspectRatio', 'none');
+        ticks.setAttribute('aria-hidden', 'true');
+        const tickPath = document.createElementNS(SVG_NS, 'path');
+        let d = '';
+        for (const k of this.keyposes) {
+          const x = this.duration > 0 ? (k / this.duration) * 1000 : 0;
+          if (x >= 0 && x <= 1000) d += 'M' + x.toFixed(2) + ' 0V10';
+        }
+        tickPath.setAttribute('d', d);
+        ticks.appendChild(tickPath);
+        scrub.appendChild(ticks);
       }
-      tickPath.setAttribute('d', d);
-      ticks.appendChild(tickPath);
-      const scrub = el('div', { class: 'kp-scrub' }, [slider, ticks]);
       root.appendChild(scrub);
 
       const button = (action, label, iconName, handler) => {
@@ -362,11 +376,13 @@
       };
       this.playButton = button('play', 'Play (space)', 'play', () => this.toggle());
       this.playButton.classList.add('kp-primary');
-      const transport = el('div', { class: 'kp-group' }, [
+      const stepBack = button('step-back', 'Step back one frame (←)', 'stepBack', () => this.step(-1));
+      const stepForward = button('step-forward', 'Step forward one frame (→)', 'stepForward', () => this.step(1));
+      const transport = el('div', { class: 'kp-group' }, this.locked ? [stepBack, this.playButton, stepForward] : [
         button('previous-keypose', 'Previous keypose (J)', 'prevKey', () => this.previousKeypose()),
-        button('step-back', 'Step back one frame (←)', 'stepBack', () => this.step(-1)),
+        stepBack,
         this.playButton,
-        button('step-forward', 'Step forward one frame (→)', 'stepForward', () => this.step(1)),
+        stepForward,
         button('next-keypose', 'Next keypose (K)', 'nextKey', () => this.nextKeypose()),
       ]);
       this.timeText = el('span', { class: 'kp-time', 'aria-live': 'off' });
@@ -379,19 +395,24 @@
       this.speedInput.addEventListener('input', () => this.setSpeed(Number(this.speedInput.value)));
       const speed = el('label', { class: 'kp-speed' }, [el('span', { text: 'Speed' }), this.speedInput, this.speedText]);
 
-      const check = (action, text, handler) => {
-        const input = el('input', { type: 'checkbox', 'data-action': action });
-        input.addEventListener('change', () => handler(input.checked));
-        const label = el('label', { class: 'kp-check' }, [input, el('span', { text })]);
-        return { input, label };
-      };
-      const labels = check('labels', 'Labels', (on) => this.setLabels(on));
-      const blind = check('blind', 'Blind', (on) => this.setBlind(on));
-      this.labelsInput = labels.input;
-      this.blindInput = blind.input;
-      const swap = button('swap', 'Swap sides', 'swap', () => this.setOrder(this.order.slice().reverse()));
-      swap.appendChild(el('span', { class: 'kp-btn-text', text: 'Swap' }));
-      const options = el('div', { class: 'kp-group kp-options' }, [speed, labels.label, swap, blind.label]);
+      const options = el('div', { class: 'kp-group kp-options' }, [speed]);
+      if (!this.locked) {
+        const check = (action, text, handler) => {
+          const input = el('input', { type: 'checkbox', 'data-action': action });
+          input.addEventListener('change', () => handler(input.checked));
+          const label = el('label', { class: 'kp-check' }, [input, el('span', { text })]);
+          return { input, label };
+        };
+        const labels = check('labels', 'Labels', (on) => this.setLabels(on));
+        const blind = check('blind', 'Blind', (on) => this.setBlind(on));
+        this.labelsInput = labels.input;
+        this.blindInput = blind.input;
+        const swap = button('swap', 'Swap sides', 'swap', () => this.setOrder(this.order.slice().reverse()));
+        swap.appendChild(el('span', { class: 'kp-btn-text', text: 'Swap' }));
+        options.appendChild(labels.label);
+        options.appendChild(swap);
+        options.appendChild(blind.label);
+      }
       this.optionsEl = options;
 
       const controls = el('div', { class: 'kp-controls' }, [transport, this.timeText, options]);
@@ -431,7 +452,10 @@
           sx: new Float32Array(this.points), sy: new Float32Array(this.points),
           gx: new Float32Array(this.points), gy: new Float32Array(this.points),
           vis: new Uint8Array(this.points), gvis: new Uint8Array(this.points),
-          drawn: -1, track: null,
+          drawn: -1, track: null, colour: null,
+          // The pose last drawn (world metres, NaN where a point was not drawn) and where in the
+          // motion: for views(), the test hook.
+          pose: new Float64Array(this.points * 3).fill(NaN), poseAt: null,
         };
         this.attachDrag(canvas);
         return v;
@@ -618,7 +642,7 @@
     }
 
     setOrder(order) {
-      if (!Array.isArray(order)) return;
+      if (this.locked || !Array.isArray(order)) return;
       const ids = order.map(String).filter((id) => this.byId.has(id));
       if (ids.length === 0) return;
       this.order = ids;
@@ -628,12 +652,14 @@
     }
 
     setLabels(on) {
+      if (this.locked) return;
       this.labels = !!on;
       this.dirty = true;
       this.syncControls();
     }
 
     setBlind(on) {
+      if (this.locked) return;
       on = !!on;
       if (on) {
         // The original in the middle, the others shuffled around it (seeded).
@@ -665,12 +691,30 @@
         order: this.order.slice(),
         blind: this.blind,
         labels: this.labels,
+        locked: this.locked,
         // While the song drives the clock, the song time this frame was drawn at (so that
         // time_s = audio_time_s − offset_s exactly); else the song's current time.
         audio_time_s: !this.audio ? null :
           this.playing && this.audioDriving && this.audioTimeAtTick !== null && this.time < this.duration
             ? this.audioTimeAtTick : this.audio.currentTime,
       };
+    }
+
+    /** What each view shows, left to right, as drawn (shown()): `label` (its text, null when hidden),
+     *  `track` (the id of the track draw() uses for it), `colour`, and the pose it last drew:
+     *  `pose` (x, y, z per point in world metres, NaN where not drawn; null before the first
+     *  draw) at `pose_at` ({time_s, frame0, frame1, weight}: frame0 · (1 − weight) + frame1 ·
+     *  weight), `draws` (frames drawn so far). The study page builds its vote's `shown` from it;
+     *  tests identify each drawn figure by comparing its pose with the tracks. */
+    shown() {
+      return this.views.map((v) => ({
+        label: v.label.hidden || !v.track ? null : v.label.textContent,
+        track: v.track ? v.track.id : null,
+        colour: v.colour,
+        pose: v.poseAt ? Array.from(v.pose) : null,
+        pose_at: v.poseAt ? Object.assign({}, v.poseAt) : null,
+        draws: this.draws,
+      }));
     }
 
     /** Subscribes to an event ("frame": after each drawn frame, with state()). Returns a
@@ -724,8 +768,8 @@
       this.playButton.setAttribute('aria-pressed', this.playing ? 'true' : 'false');
       if (Number(this.speedInput.value) !== this.speed) this.speedInput.value = String(this.speed);
       this.speedText.textContent = this.speed.toFixed(2) + '×';
-      this.labelsInput.checked = this.labels;
-      this.blindInput.checked = this.blind;
+      if (this.labelsInput) this.labelsInput.checked = this.labels;
+      if (this.blindInput) this.blindInput.checked = this.blind;
       this.root.classList.toggle('kp-blind', this.blind);
       this.root.classList.toggle('kp-playing', this.playing);
       this.updateLabels();
@@ -791,8 +835,8 @@
       this.resized = false;
     }
 
-    /** Which track each view shows, and its label: the track's own, or in blind mode "Original"
-     *  for the original and "A", "B", … left to right for the others. */
+    /** Which track each view shows, and its label: the track's own (always when locked), or in
+     *  blind mode "Original" for the original and "A", "B", … left to right for the others. */
     updateLabels() {
       let blindIndex = 0;
       for (let i = 0; i < this.views.length; i++) {
@@ -802,7 +846,7 @@
         const text = this.blind ? (track === this.original ? 'Original' : String.fromCharCode(65 + blindIndex++)) : track.label;
         if (v.label.textContent !== text) v.label.textContent = text;
         if (v.label.hidden !== !this.labels) v.label.hidden = !this.labels;
-        const tag = this.blind ? 'hidden' : track.id;
+        const tag = this.blind ? 'hidden' : track.id;  // never blind when locked
         if (v.element.getAttribute('data-track') !== tag) v.element.setAttribute('data-track', tag);
       }
     }
@@ -827,13 +871,17 @@
       for (let i = 0; i < this.views.length; i++) {
         const v = this.views[i];
         const track = v.track;
-        const colour = this.blind && track !== this.original ? BLIND_COLOUR : track.colour;
+        const colour = this.locked ? (track === this.original ? LOCKED_ORIGINAL_COLOUR : LOCKED_COLOUR)
+          : this.blind && track !== this.original ? BLIND_COLOUR : track.colour;
+        v.colour = colour;
         const drawn = this.drawView(v, track, f0, f1, a, target, colour);
+        v.poseAt = { time_s: this.time, frame0: f0, frame1: f1, weight: a };
         if (drawn !== v.drawn) {
           v.drawn = drawn;
           v.canvas.setAttribute('data-drawn', String(drawn));
         }
       }
+      this.draws++;
     }
 
     /** Sets the camera for a view of size W × H: it orbits the vertical through the target,
@@ -945,7 +993,7 @@
       const o1x = o[f1 * 3], o1y = o[f1 * 3 + 1], o1z = o[f1 * 3 + 2];
       const ok0 = Number.isFinite(o0x + o0y + o0z);
       const ok1 = Number.isFinite(o1x + o1y + o1z);
-      const sx = v.sx, sy = v.sy, vis = v.vis, gx = v.gx, gy = v.gy, gvis = v.gvis;
+      const sx = v.sx, sy = v.sy, vis = v.vis, gx = v.gx, gy = v.gy, gvis = v.gvis, pose = v.pose;
       const floorY = this.floorY;
       const focal = c.focal, hw = c.hw, hh = c.hh, near = c.near;
       let visible = 0;
@@ -967,6 +1015,7 @@
         } else {
           vis[p] = 0;
           gvis[p] = 0;
+          pose[p * 3] = pose[p * 3 + 1] = pose[p * 3 + 2] = NaN;
           continue;
         }
         this.toCamera(c, x, y, z);
@@ -976,8 +1025,12 @@
           sy[p] = hh - (focal * c.oy) / c.oz;
           visible++;
           depth += c.oz;
+          pose[p * 3] = x;
+          pose[p * 3 + 1] = y;
+          pose[p * 3 + 2] = z;
         } else {
           vis[p] = 0;
+          pose[p * 3] = pose[p * 3 + 1] = pose[p * 3 + 2] = NaN;
         }
         this.toCamera(c, x, floorY, z);
         if (c.oz > near) {
@@ -1046,7 +1099,8 @@
   window.KeyposePlayer = {
     version: 1,
     /** Creates a player inside `element` from PlayerData (docs/report.md). Options: blind
-     *  (false), seed (1: the blind mode's random sides), labels (true), speed (1). */
+     *  (false), seed (1: the blind mode's random sides), labels (true), speed (1), locked (false;
+     *  also PlayerData's `locked: true`: the study's trials, docs/study.md). */
     create(element, data, options) {
       return new Player(element, data, options);
     },
