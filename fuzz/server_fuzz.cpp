@@ -3,11 +3,13 @@
 // one raw HTTP request; "@TOKEN@" in it becomes the token of a participant created at start-up,
 // "@NEWTOKEN@" that of a participant created for this input (so that trials and votes are
 // reached, the first trials too, however many votes the fuzzer has cast), "@ADMIN@" the admin
-// token. The database grows as the fuzzer adds participants and votes, as a real one does, up to
-// kNewParticipantsPerDatabase participants made for inputs; then the target goes on with a fresh
-// database (the admin pages list every participant: with tens of thousands of them most of the
-// target's time went there, 1 365 inputs/s falling to 44). KEYPOSE_FUZZ_VERBOSE=1 prints each
-// response (to see what a reproduced input did).
+// token, "@SHOWN0@" … "@SHOWN2@" the `shown` object of a vote of that trial (the new
+// participant's when the input has "@NEWTOKEN@", else the start-up one's), so that votes get past
+// the check of the tracks shown. The database grows as the fuzzer adds participants and votes, as a
+// real one does, up to kNewParticipantsPerDatabase participants made for inputs; then the target
+// goes on with a fresh database (the admin pages list every participant: with tens of thousands of
+// them most of the target's time went there, 1 365 inputs/s falling to 44). KEYPOSE_FUZZ_VERBOSE=1
+// prints each response (to see what a reproduced input did).
 //
 // Beyond the rule of fuzz_support.hpp: the server catches what a handler throws, so a handler's
 // exception other than InputError reaches its log as "internal error" — a bug here.
@@ -73,13 +75,21 @@ struct Fixture {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Fixture fx;
   std::string request(keypose::fuzz::bytes(data, size));
+  std::string voter = fx.token;
   if (request.find("@NEWTOKEN@") != std::string::npos) {
     if (fx.new_participants == kNewParticipantsPerDatabase) fx.open_fresh_database();
     ++fx.new_participants;
-    replace_all(request, "@NEWTOKEN@",
-                fx.store->add_participant(keypose::study::Consent::given).token);
+    voter = fx.store->add_participant(keypose::study::Consent::given).token;
+    replace_all(request, "@NEWTOKEN@", voter);
   }
   replace_all(request, "@TOKEN@", fx.token);
+  for (std::int64_t trial = 0; trial < 3; ++trial) {
+    const std::string placeholder = "@SHOWN" + std::to_string(trial) + "@";
+    if (request.find(placeholder) == std::string::npos) continue;
+    replace_all(request, placeholder,
+                R"({"A":")" + keypose::study::trial_track_id(voter, trial, 'A') + R"(","B":")" +
+                    keypose::study::trial_track_id(voter, trial, 'B') + R"("})");
+  }
   replace_all(request, "@ADMIN@", kAdminToken);
   const std::string response = fx.server->respond(request);
   // KEYPOSE_FUZZ_VERBOSE=1 when reproducing: each request's response on standard error.

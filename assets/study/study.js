@@ -1,6 +1,8 @@
 // The participant's page of `keypose study serve` (docs/study.md, "Serving the study"): consent,
 // then each trial as the paper's Fig. 5 (A | original | B, blind, with music, the report's
-// KeyposePlayer), a forced choice with an optional confidence and comment, until done.
+// KeyposePlayer, locked: nothing on the page changes which figure a label names), a forced
+// choice with an optional confidence and comment, until done. The vote carries the ids of the
+// tracks the player drew under "A" and "B", which the server checks against the trial.
 // Plain ES2020, no modules. The token lives in the URL (?token=) and in an HttpOnly cookie, so a
 // reload resumes where the participant was.
 (function () {
@@ -52,11 +54,33 @@
     $('study-question').textContent = t.question;
     const holder = $('study-player');
     holder.textContent = '';
-    state.player = window.KeyposePlayer.create(holder, t.player, { blind: false, labels: true, seed: 1 });
+    state.player = window.KeyposePlayer.create(holder, t.player, { locked: true });
     setChoice(null);
     $('study-confidence').value = '';
     $('study-comment').value = '';
     show('study-trial');
+  }
+
+  // The vote's `shown`: the id of the track the player draws under the label "A", and under "B",
+  // read from the player's own views (what it draws), never from the trial's data. Null when a
+  // label is not on exactly one drawn figure.
+  function shownTracks() {
+    if (!state.player) return null;
+    const shown = {};
+    for (const v of state.player.shown()) {
+      if (v.label !== 'A' && v.label !== 'B') continue;
+      if (shown[v.label] !== undefined || v.track === null || v.pose === null) return null;
+      shown[v.label] = v.track;
+    }
+    return shown.A !== undefined && shown.B !== undefined ? shown : null;
+  }
+
+  // While a vote is on its way, the answer it carries cannot be changed.
+  function setAnswering(on) {
+    for (const b of document.querySelectorAll('[data-choice]')) b.disabled = on;
+    $('study-confidence').disabled = on;
+    $('study-comment').disabled = on;
+    $('study-submit').disabled = on || !state.choice;
   }
 
   async function next() {
@@ -82,27 +106,36 @@
   async function submit(ev) {
     ev.preventDefault();
     if (!state.trial || !state.choice || state.busy) return;
+    const shown = shownTracks();
+    if (!shown) {
+      error('The figures are not drawn yet: please wait a moment and submit again.');
+      return;
+    }
     state.busy = true;
-    $('study-submit').disabled = true;
+    setAnswering(true);
     const conf = $('study-confidence').value;
     const comment = $('study-comment').value;
     try {
       const r = await api('POST', '/api/vote', {
-        token: state.token, trial: state.trial.index, choice: state.choice,
+        token: state.token, trial: state.trial.index, choice: state.choice, shown,
         confidence: conf ? Number(conf) : null, comment: comment || null,
       });
-      if (r.status === 200 || r.status === 409) {
+      if (r.status === 409 && r.json && r.json.status === 'mismatch') {
+        // The figures drawn were not the trial's: nothing was stored. Show the trial afresh.
+        await next();
+        error((r.json.error || 'The figures shown did not match the trial.') +
+              ' The trial was loaded again: please answer it again.');
+      } else if (r.status === 200 || r.status === 409) {
         // 409: answered before (another tab); the first answer stands, go on.
         await next();
       } else {
         error((r.json && r.json.error) || 'The vote was not recorded (' + r.status + ').');
-        $('study-submit').disabled = false;
       }
     } catch (e) {
       error('The vote was not recorded: ' + e.message + '. Please try again.');
-      $('study-submit').disabled = false;
     } finally {
       state.busy = false;
+      setAnswering(false);
     }
   }
 

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 #include <thread>
 #include <utility>
@@ -22,6 +23,7 @@
 #include "core/atomic_file_internal.hpp"
 #include "keypose/error.hpp"
 #include "report/assets_internal.hpp"
+#include "study/random_internal.hpp"
 #include "study/token_internal.hpp"
 
 namespace keypose::study {
@@ -64,6 +66,19 @@ std::string mime_of(const std::string& name) {
   return "application/octet-stream";
 }
 
+// The JSON text of a trial's player data up to its audio, with the ids of the tracks under "A"
+// and "B" left out: text = parts[0] id(labels[0]) parts[1] id(labels[1]) … parts[n], each id a
+// quoted trial_track_id. Built once per dance and side order; per request only the ids (and the
+// song's token) are spliced in.
+struct TrialText {
+  std::vector<std::string> parts;
+  std::vector<char> labels;  // 'A' or 'B', one per gap between parts
+};
+
+// The placeholders of the ids while the text is made: '@' is in no base64 text, number or key.
+constexpr const char* kIdPlaceholderA = "@A@";
+constexpr const char* kIdPlaceholderB = "@B@";
+
 // One dance as served: the player data with only what the page needs, and the song's bytes.
 struct DanceMedia {
   // User-provided, so not implicitly noexcept: an empty Json may allocate.
@@ -93,10 +108,12 @@ std::unique_ptr<const DanceMedia> load_dance(const Study& study, const Dance& da
   auto owned = std::make_unique<DanceMedia>();
   DanceMedia& m = *owned;
   m.base = Json::object();
-  for (const char* key :
-       {"rate_hz", "step", "source_rate_hz", "frames", "points", "bones", "keyposes_s"}) {
+  // Not keyposes_s: the keypose times are the method's own output, a cue to where one of the two
+  // reconstructions is best (the paper's viewers saw no marks).
+  for (const char* key : {"rate_hz", "step", "source_rate_hz", "frames", "points", "bones"}) {
     if (const auto it = player.find(key); it != player.end()) m.base[key] = *it;
   }
+  m.base["locked"] = true;  // the player cannot reorder, relabel or blind the views
   const auto tracks = player.find("tracks");
   if (tracks == player.end() || !tracks->is_array())
     throw InputError(path + ": tracks: expected an array");
@@ -240,7 +257,7 @@ struct Server::Impl {
   std::vector<std::unique_ptr<const DanceMedia>> media;
   std::map<std::string, std::size_t> dance_by_id;
   std::map<std::string, std::size_t> dance_by_song;
-  std::map<std::pair<std::size_t, std::string>, std::string> blind_text;  // (dance, A) → text
+  std::map<std::pair<std::size_t, std::string>, TrialText> blind_text;  // (dance, A) → text
   HttpServer http;
   std::thread thread;
   int bound_port = -1;
@@ -259,8 +276,9 @@ struct Server::Impl {
       dance_by_id[study.dances[i].id] = i;
       if (!media.back()->song_name.empty()) dance_by_song[media.back()->song_name] = i;
       const auto& [first, second] = study.conditions;
-      blind_text[{i, first}] = blind_text_of(*media.back(), first, second);
-      blind_text[{i, second}] = blind_text_of(*media.back(), second, first);
+      const std::string path = study_file(study, study.dances[i].player);
+      blind_text[{i, first}] = blind_text_of(*media.back(), first, second, path);
+      blind_text[{i, second}] = blind_text_of(*media.back(), second, first, path);
     }
     routes();
   }
@@ -294,13 +312,29 @@ struct Server::Impl {
     return cookie_token(req);
   }
 
-  // The trial's player data, blind: tracks "A", "original", "B", never the condition ids. As
-  // JSON text: the tracks are most of a trial's bytes (a megabyte for a few minutes of dance), so
-  // the text is built once per dance and side order (blind_text) and only the song's address,
-  // which carries the participant's token, is spliced in per request.
+  // The trial's player data, blind: tracks labelled "A", "Original", "B" with the ids
+  // trial_track_id(token, trial, 'A'), "original", trial_track_id(…, 'B'), never the condition
+  // ids. As JSON text: the tracks are most of a trial's bytes (a megabyte for a few minutes of
+  // dance), so the text is built once per dance and side order (blind_text) and only the two
+  // track ids and the song's address, which carries the participant's token, are spliced in per
+  // request.
   std::string blind_player(const Trial& t, const std::string& token) const {
     const DanceMedia& m = *media[t.dance];
-    std::string text = blind_text.at({t.dance, t.condition_a});
+    const TrialText& blind = blind_text.at({t.dance, t.condition_a});
+    const std::string id_a = trial_track_id(token, static_cast<std::int64_t>(t.index), 'A');
+    const std::string id_b = trial_track_id(token, static_cast<std::int64_t>(t.index), 'B');
+    std::size_t size = 64 + (m.audio ? m.audio_text.size() + token.size() : 0);
+    for (const std::string& part : blind.parts) size += part.size() + id_a.size() + 2;
+    std::string text;
+    text.reserve(size);
+    for (std::size_t i = 0; i < blind.parts.size(); ++i) {
+      text += blind.parts[i];
+      if (i < blind.labels.size()) {
+        text += '"';
+        text += blind.labels[i] == 'A' ? id_a : id_b;  // hex digits: nothing to escape
+        text += '"';
+      }
+    }
     text += ",\"audio\":";
     if (m.audio) {
       text += m.audio_text;
@@ -313,24 +347,65 @@ struct Server::Impl {
     return text;
   }
 
-  // The text of blind_player without its audio and its closing brace.
-  std::string blind_text_of(const DanceMedia& m, const std::string& condition_a,
-                            const std::string& condition_b) const {
+  // The text of blind_player without its audio and its closing brace, cut where the ids of the
+  // tracks under A and B go.
+  static TrialText blind_text_of(const DanceMedia& m, const std::string& condition_a,
+                                 const std::string& condition_b, const std::string& path) {
     Json p = m.base;
     Json a = m.tracks.at(condition_a);
-    a["id"] = "A";
+    a["id"] = kIdPlaceholderA;
     a["label"] = "A";
     Json o = m.tracks.at(kOriginalTrack);
     o["id"] = "original";
     o["label"] = "Original";
     Json b = m.tracks.at(condition_b);
-    b["id"] = "B";
+    b["id"] = kIdPlaceholderB;
     b["label"] = "B";
     p["tracks"] = Json::array({a, o, b});
-    p["order"] = Json::array({"A", "original", "B"});
+    p["order"] = Json::array({kIdPlaceholderA, "original", kIdPlaceholderB});
     std::string text = p.dump();  // never "{}": it has tracks
     text.pop_back();
-    return text;
+    const std::string quoted_a = std::string("\"") + kIdPlaceholderA + '"';
+    const std::string quoted_b = std::string("\"") + kIdPlaceholderB + '"';
+    TrialText out;
+    std::size_t from = 0;
+    for (;;) {
+      const std::size_t at_a = text.find(quoted_a, from);
+      const std::size_t at_b = text.find(quoted_b, from);
+      const std::size_t at = std::min(at_a, at_b);
+      if (at == std::string::npos) break;
+      out.parts.push_back(text.substr(from, at - from));
+      out.labels.push_back(at == at_a ? 'A' : 'B');
+      from = at + quoted_a.size();  // both placeholders have the same length
+    }
+    out.parts.push_back(text.substr(from));
+    // Each id twice (the track and the order), and nothing of the file looks like a placeholder.
+    if (std::count(out.labels.begin(), out.labels.end(), 'A') != 2 ||
+        std::count(out.labels.begin(), out.labels.end(), 'B') != 2) {
+      throw InputError(path + ": holds the text \"" + kIdPlaceholderA + "\" or \"" +
+                       kIdPlaceholderB + "\", which the server uses for the track ids");
+    }
+    return out;
+  }
+
+  // Why a vote's shown ids are not those of its trial, or "" when they are.
+  static std::string shown_mismatch(const std::string& token, std::int64_t trial,
+                                    const std::string& shown_a, const std::string& shown_b) {
+    const std::string want_a = trial_track_id(token, trial, 'A');
+    const std::string want_b = trial_track_id(token, trial, 'B');
+    if (shown_a == want_a && shown_b == want_b) return {};
+    const auto what = [&](const std::string& id) -> std::string {
+      if (id == want_a) return "its A";
+      if (id == want_b) return "its B";
+      if (id == kOriginalTrack) return "the original";
+      return "no track of this trial";
+    };
+    std::string message =
+        "shown: the figures named do not match trial " + std::to_string(trial) + " (";
+    if (shown_a != want_a) message += "under A: " + what(shown_a);
+    if (shown_a != want_a && shown_b != want_b) message += "; ";
+    if (shown_b != want_b) message += "under B: " + what(shown_b);
+    return message + "): the vote is not stored";
   }
 
   // One line to the operator, one at a time.
@@ -516,6 +591,15 @@ struct Server::Impl {
         if (!it->is_string()) return send_error(res, 400, "comment: expected a string or null");
         if (!it->get<std::string>().empty()) comment = it->get<std::string>();
       }
+      // shown: the ids of the tracks the page drew under the labels A and B.
+      const auto shown = body.find("shown");
+      if (shown == body.end() || !shown->is_object() || shown->size() != 2 ||
+          !shown->contains("A") || !shown->contains("B") || !(*shown)["A"].is_string() ||
+          !(*shown)["B"].is_string()) {
+        return send_error(res, 400,
+                          "shown: expected {\"A\": id, \"B\": id}, the ids (strings) of the "
+                          "tracks the page showed under the labels A and B, and nothing else");
+      }
       const std::optional<Session> s = session(token);
       if (!s) return send_error(res, 403, "unknown participant token");
       const std::int64_t index = trial->get<std::int64_t>();
@@ -531,6 +615,14 @@ struct Server::Impl {
                           "trial " + std::to_string(i) +
                               " has not been shown yet: the current trial is " +
                               std::to_string(s->next));
+      }
+      // The figures the page drew must be the trial's: else the choice would name the condition
+      // of a figure that was not under that label (nothing is stored).
+      const std::string shown_a = (*shown)["A"].get<std::string>();
+      const std::string shown_b = (*shown)["B"].get<std::string>();
+      if (const std::string wrong = shown_mismatch(token, index, shown_a, shown_b);
+          !wrong.empty()) {
+        return send_json(res, 409, Json{{"status", "mismatch"}, {"error", wrong}});
       }
       const Trial& t = s->trials[i];
       Vote v;
@@ -693,6 +785,23 @@ void Server::stop() {
 }
 
 std::string Server::respond(std::string_view request) { return impl_->http.respond(request); }
+
+std::string trial_track_id(std::string_view token, std::int64_t trial, char label) {
+  if (label != 'A' && label != 'B') throw std::invalid_argument("trial_track_id: label A or B");
+  std::uint64_t h = 0xCBF29CE484222325ULL;  // FNV-1a over the token
+  for (const char c : token) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001B3ULL;
+  }
+  // mix64 is a bijection: A's and B's ids differ (their inputs differ in the last bits).
+  const std::uint64_t z =
+      detail::mix64(detail::mix64(h ^ detail::mix64(static_cast<std::uint64_t>(trial))) ^
+                    (label == 'A' ? 1U : 2U));
+  constexpr char kHex[] = "0123456789abcdef";
+  std::string id = "t";
+  for (int shift = 60; shift >= 0; shift -= 4) id += kHex[(z >> shift) & 0xFU];
+  return id;
+}
 
 int Server::port() const noexcept { return impl_->bound_port; }
 const std::string& Server::admin_token() const noexcept { return impl_->options.admin_token; }

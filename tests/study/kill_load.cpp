@@ -7,7 +7,8 @@
 //          [--participants 60] [--kills 5] [--max-seconds 120] [--seed 1]
 //
 // Each of --participants threads is one participant at a time, as the page is: GET /api/trial,
-// then POST /api/vote of that trial, until the study is done; then the next participant. When a
+// then POST /api/vote of that trial (with the ids of the tracks it was given under A and B), until
+// the study is done; then the next participant. When a
 // request finds no server (killed), the thread waits for the new one and asks for its trial
 // again, as a reload of the page does. A vote cut by the kill may have been stored before the
 // answer was lost: the server then shows the next trial, or answers "duplicate" to the same vote
@@ -250,10 +251,9 @@ void participant(Shared& shared, Connection& c) {
     }
     if (t->status != 200)
       return shared.fail("GET /api/trial: " + std::to_string(t->status) + " " + t->body);
-    // Only the trial's place: the player data (a megabyte) is skipped, as a page would hand it
-    // to the player unread.
-    const Json trial = Json::parse(t->body, [](int depth, Json::parse_event_t event, Json& parsed) {
-      return !(depth == 1 && event == Json::parse_event_t::key && parsed == "player");
+    // The trial's place and its tracks' ids and labels: the motion (a megabyte) is skipped.
+    const Json trial = Json::parse(t->body, [](int, Json::parse_event_t event, Json& parsed) {
+      return !(event == Json::parse_event_t::key && (parsed == "origin" || parsed == "offsets_mm"));
     });
     const bool done = trial.at("done").get<bool>();
     const std::int64_t index = done ? -1 : trial.at("index").get<std::int64_t>();
@@ -264,7 +264,12 @@ void participant(Shared& shared, Connection& c) {
     pending = -1;
     if (done) return;
     const std::string choice = choice_of(token, index);
-    const Json body = {{"token", token}, {"trial", index}, {"choice", choice}};
+    Json shown = Json::object();
+    for (const Json& track : trial.at("player").at("tracks")) {
+      if (track.at("label") != "Original")
+        shown[track.at("label").get<std::string>()] = track.at("id");
+    }
+    const Json body = {{"token", token}, {"trial", index}, {"choice", choice}, {"shown", shown}};
     const auto sent = Clock::now();
     const auto v = c.get().Post("/api/vote", body.dump(), "application/json");
     const double ms = seconds_since(sent) * 1000;

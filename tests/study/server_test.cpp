@@ -1,25 +1,30 @@
 // `keypose study serve` (study::Server) over loopback with httplib::Client: the whole flow for
-// two participants, blindness (no condition id ever reaches a participant before the vote),
-// idempotent and conflicting votes, every kind of bad request mapped to its 4xx with a JSON
-// message, no path outside the study's media, resuming after a reload or a restart, the admin
-// page, many participants at once, and acknowledged votes surviving SIGKILL of the CLI.
+// two participants, blindness (no condition id ever reaches a participant before the vote; the
+// player data locked, without keypose times or anything that differs between the conditions),
+// votes refused when they name tracks the trial did not show, idempotent and conflicting votes,
+// every kind of bad request mapped to its 4xx with a JSON message, no path outside the study's
+// media, resuming after a reload or a restart, the admin page, many participants at once, and
+// acknowledged votes surviving SIGKILL of the CLI.
 #include "keypose/study/server.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
-#include <sqlite3.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <string>
 #include <thread>
@@ -147,9 +152,26 @@ std::string new_participant(httplib::Client& c) {
   return json_of(r).at("token").get<std::string>();
 }
 
+// The `shown` of a vote for trial `trial` of `token`: the ids the server gives that trial's tracks
+// under A and B (tests that read them from the trial's player data say so).
+Json shown_for(const std::string& token, std::int64_t trial) {
+  return Json{{"A", trial_track_id(token, trial, 'A')}, {"B", trial_track_id(token, trial, 'B')}};
+}
+
+// The `shown` read from a trial's player data, as the page reads it from its player: the ids of
+// the tracks labelled A and B.
+Json shown_of(const Json& trial) {
+  Json shown = Json::object();
+  for (const Json& t : trial.at("player").at("tracks")) {
+    if (t.at("label") != "Original") shown[t.at("label").get<std::string>()] = t.at("id");
+  }
+  return shown;
+}
+
 httplib::Result vote(httplib::Client& c, const std::string& token, std::int64_t trial,
                      const std::string& choice, const Json& extra = Json::object()) {
   Json body = {{"token", token}, {"trial", trial}, {"choice", choice}};
+  body["shown"] = shown_for(token, trial);
   body.update(extra);
   return c.Post("/api/vote", body.dump(), "application/json");
 }
@@ -158,16 +180,44 @@ Json trial_of(httplib::Client& c, const std::string& token) {
   const auto r = c.Get(("/api/trial?token=" + token).c_str());
   EXPECT_TRUE(r);
   EXPECT_EQ(r->status, 200) << r->body;
-  // Blindness: the condition ids appear nowhere in what a participant gets before voting.
-  // ("keyposes_s", the keypose times for the player's "next keypose", is the same for both.)
-  EXPECT_THAT(r->body, Not(HasSubstr("\"keypose\"")));
+  // Blindness: the condition ids appear nowhere in what a participant gets before voting; nor
+  // does the word "keypose" (the keypose times, a cue, are not sent).
+  EXPECT_THAT(r->body, Not(HasSubstr("keypose")));
   EXPECT_THAT(r->body, Not(HasSubstr("uniform")));
   EXPECT_THAT(r->body, Not(HasSubstr("reconstruction")));
-  std::string without_times = r->body;
-  for (std::size_t at; (at = without_times.find("keyposes_s")) != std::string::npos;)
-    without_times.erase(at, 10);
-  EXPECT_THAT(without_times, Not(HasSubstr("keypose")));
-  return json_of(r);
+  const Json j = json_of(r);
+  if (j.value("done", true)) return j;
+  // The player data: locked, only what the player needs, and nothing that differs between the
+  // conditions but their motion (no keypose times, no colours, no notes).
+  const Json& player = j.at("player");
+  std::set<std::string> keys;
+  for (const auto& [key, value] : player.items()) keys.insert(key);
+  EXPECT_EQ(keys, (std::set<std::string>{"audio", "bones", "frames", "locked", "order", "points",
+                                         "rate_hz", "source_rate_hz", "step", "tracks"}));
+  EXPECT_EQ(player.at("locked"), true);
+  EXPECT_FALSE(player.contains("keyposes_s"));
+  const Json& tracks = player.at("tracks");
+  EXPECT_EQ(tracks.size(), 3u);
+  if (tracks.size() != 3) return j;
+  for (const Json& t : tracks) {
+    std::set<std::string> track_keys;
+    for (const auto& [key, value] : t.items()) track_keys.insert(key);
+    EXPECT_EQ(track_keys, (std::set<std::string>{"id", "label", "offsets_mm", "origin"}));
+  }
+  EXPECT_EQ(tracks[0].at("label"), "A");
+  EXPECT_EQ(tracks[1].at("label"), "Original");
+  EXPECT_EQ(tracks[2].at("label"), "B");
+  EXPECT_EQ(tracks[1].at("id"), "original");
+  // The ids under A and B are the trial's own, tell nothing of the condition, and the order is
+  // the tracks' order.
+  const std::regex id_form("t[0-9a-f]{16}");
+  EXPECT_TRUE(std::regex_match(tracks[0].at("id").get<std::string>(), id_form)) << tracks[0]["id"];
+  EXPECT_TRUE(std::regex_match(tracks[2].at("id").get<std::string>(), id_form)) << tracks[2]["id"];
+  EXPECT_NE(tracks[0].at("id"), tracks[2].at("id"));
+  EXPECT_EQ(tracks[0].at("id"), trial_track_id(token, j.at("index").get<std::int64_t>(), 'A'));
+  EXPECT_EQ(tracks[2].at("id"), trial_track_id(token, j.at("index").get<std::int64_t>(), 'B'));
+  EXPECT_EQ(player.at("order"), Json({tracks[0]["id"], tracks[1]["id"], tracks[2]["id"]}));
+  return j;
 }
 
 TEST(StudyServer, TwoParticipantsAnswerEveryTrialBlindAndTheVotesMatchTheAssignment) {
@@ -190,11 +240,10 @@ TEST(StudyServer, TwoParticipantsAnswerEveryTrialBlindAndTheVotesMatchTheAssignm
       EXPECT_EQ(t.at("total"), 3);
       EXPECT_EQ(t.at("question"), run.fx.study.question);
       const Json& player = t.at("player");
-      EXPECT_EQ(player.at("order"), Json({"A", "original", "B"}));
       ASSERT_EQ(player.at("tracks").size(), 3u);
-      EXPECT_EQ(player["tracks"][0]["id"], "A");
+      EXPECT_EQ(player["tracks"][0]["label"], "A");
       EXPECT_EQ(player["tracks"][1]["id"], "original");
-      EXPECT_EQ(player["tracks"][2]["id"], "B");
+      EXPECT_EQ(player["tracks"][2]["label"], "B");
       // Side A carries the assigned condition's motion, B the other's.
       EXPECT_EQ(player["tracks"][0]["origin"], origin_of(trials[i].condition_a));
       EXPECT_EQ(player["tracks"][1]["origin"], origin_of("original"));
@@ -205,8 +254,9 @@ TEST(StudyServer, TwoParticipantsAnswerEveryTrialBlindAndTheVotesMatchTheAssignm
       } else {
         EXPECT_TRUE(player["audio"].is_null());
       }
+      // The ids as the page reads them from its player data.
       const auto r = vote(c, token, static_cast<std::int64_t>(i), i % 2 == 0 ? "A" : "B",
-                          {{"confidence", 4}, {"comment", "fine"}});
+                          {{"confidence", 4}, {"comment", "fine"}, {"shown", shown_of(t)}});
       ASSERT_TRUE(r);
       EXPECT_EQ(r->status, 200) << r->body;
       EXPECT_EQ(json_of(r).at("status"), "recorded");
@@ -301,6 +351,114 @@ TEST(StudyServer, ASecondIdenticalVoteIsIdempotentAndADifferentOneIsAConflict) {
   EXPECT_EQ(trial_of(c, token).at("index"), 1);
 }
 
+// The issue's bug: a participant swapped the figures with the player's controls, the labels
+// stayed, and the vote went to the condition they had not chosen. Now a vote names the tracks the
+// page drew under A and B; one naming any other track is refused with 409 "mismatch" and nothing
+// is stored, before or after the trial is answered. The trial's own ids are stored, with the
+// chosen_condition of the motion that was under the chosen label.
+TEST(StudyServer, AVoteNamingTracksTheTrialDidNotShowUnderItsLabelsIs409AndNothingIsStored) {
+  Running run;
+  auto c = run.client();
+  const std::string token = new_participant(c);
+  const std::string other = new_participant(c);
+  const Json t0 = trial_of(c, token);
+  ASSERT_EQ(t0.at("index"), 0);
+  const Json shown = shown_of(t0);
+  const std::string a = shown.at("A");
+  const std::string b = shown.at("B");
+  const Json swapped = {{"A", b}, {"B", a}};
+  std::string upper = a;
+  for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  struct Case {
+    Json shown;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {swapped, "(under A: its B; under B: its A)"},
+      {{{"A", a}, {"B", a}}, "(under B: its A)"},
+      {{{"A", b}, {"B", b}}, "(under A: its B)"},
+      {{{"A", "original"}, {"B", b}}, "(under A: the original)"},
+      {{{"A", a}, {"B", "original"}}, "(under B: the original)"},
+      {shown_for(token, 1), "under A: no track of this trial; under B: no track of this trial"},
+      {shown_for(other, 0), "under A: no track of this trial"},
+      {{{"A", "A"}, {"B", "B"}}, "under A: no track of this trial"},  // the labels
+      {{{"A", upper}, {"B", b}}, "under A: no track of this trial"},
+      {{{"A", a + " "}, {"B", b}}, "under A: no track of this trial"},
+      {{{"A", ""}, {"B", b}}, "under A: no track of this trial"},
+      {{{"A", a}, {"B", std::string(1000, 'x')}}, "under B: no track of this trial"},
+  };
+  for (const Case& k : cases) {
+    for (const char* choice : {"A", "B"}) {
+      const auto r = vote(c, token, 0, choice, {{"shown", k.shown}});
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 409) << k.shown << " → " << r->body;
+      const Json j = json_of(r);
+      EXPECT_EQ(j.value("status", ""), "mismatch") << r->body;
+      EXPECT_THAT(j.value("error", ""), HasSubstr(k.message)) << k.shown;
+      EXPECT_THAT(j.value("error", ""), HasSubstr("trial 0"));
+      EXPECT_THAT(j.value("error", ""), HasSubstr("not stored"));
+      EXPECT_THAT(r->body, Not(HasSubstr("keypose")));  // the message names no condition
+      EXPECT_THAT(r->body, Not(HasSubstr("uniform")));
+    }
+  }
+  EXPECT_EQ(run.store->progress().votes, 0);
+  EXPECT_EQ(trial_of(c, token).at("index"), 0);
+
+  const auto ok = vote(c, token, 0, "B", {{"shown", shown}});
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
+  EXPECT_EQ(json_of(ok).at("status"), "recorded");
+  const std::vector<Trial> trials = assign(run.fx.study, 0);
+  std::vector<Vote> votes = run.store->votes_of(token);
+  ASSERT_EQ(votes.size(), 1u);
+  EXPECT_EQ(votes[0].choice, "B");
+  EXPECT_EQ(votes[0].chosen_condition, trials[0].condition_b);
+  // The track the page was given under B moves as the stored chosen condition.
+  EXPECT_EQ(t0["player"]["tracks"][2]["origin"], origin_of(votes[0].chosen_condition));
+
+  // Answered: a vote naming other tracks is still a mismatch (not a duplicate or a conflict),
+  // the stored vote stays; the trial's own ids and the same answer are a duplicate.
+  for (const char* choice : {"A", "B"}) {
+    const auto r = vote(c, token, 0, choice, {{"shown", swapped}});
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 409);
+    EXPECT_EQ(json_of(r).value("status", ""), "mismatch") << r->body;
+  }
+  const auto dup = vote(c, token, 0, "B", {{"shown", shown}});
+  ASSERT_TRUE(dup);
+  EXPECT_EQ(json_of(dup).value("status", ""), "duplicate") << dup->body;
+  votes = run.store->votes_of(token);
+  ASSERT_EQ(votes.size(), 1u);
+  EXPECT_EQ(votes[0].choice, "B");
+  EXPECT_TRUE(run.store->votes_of(other).empty());
+}
+
+// Nothing in a trial's size tells the sides: a dance's player data has the same length whichever
+// condition is A (participants 0 and 1 see each dance with opposite sides).
+TEST(StudyServer, ADancesTrialHasTheSameSizeWhicheverConditionIsA) {
+  Running run;
+  auto c = run.client();
+  std::map<std::string, std::vector<std::pair<std::string, std::size_t>>> by_dance;
+  for (int p = 0; p < 2; ++p) {
+    const std::string token = new_participant(c);
+    const std::vector<Trial> trials = assign(run.fx.study, static_cast<std::size_t>(p));
+    for (std::size_t i = 0; i < trials.size(); ++i) {
+      const auto r = c.Get(("/api/trial?token=" + token).c_str());
+      ASSERT_TRUE(r);
+      const auto at = r->body.find("\"player\":");
+      ASSERT_NE(at, std::string::npos);
+      by_dance[trials[i].dance_id].emplace_back(trials[i].condition_a, r->body.size() - at);
+      ASSERT_EQ(vote(c, token, static_cast<std::int64_t>(i), "A")->status, 200);
+    }
+  }
+  ASSERT_EQ(by_dance.size(), 3u);
+  for (const auto& [dance, seen] : by_dance) {
+    ASSERT_EQ(seen.size(), 2u) << dance;
+    EXPECT_NE(seen[0].first, seen[1].first) << dance << ": the same condition was A twice";
+    EXPECT_EQ(seen[0].second, seen[1].second) << dance;
+  }
+}
+
 TEST(StudyServer, UnknownOrMalformedTokensAreRefused) {
   Running run;
   auto c = run.client();
@@ -341,6 +499,9 @@ TEST(StudyServer, MalformedVotesAre400UnknownTrials404FutureTrials409) {
     int status;
     std::string message;
   };
+  // A well-formed `shown` (ids of no trial: the cases fail before they are compared).
+  const std::string sh = R"(, "shown": {"A": "t0", "B": "t1"})";
+  const std::string vote0 = R"({"token": ")" + token + R"(", "trial": 0, "choice": "A")";
   const std::vector<Case> cases = {
       {"{not json", 400, "malformed JSON"},
       {"[1, 2]", 400, "malformed JSON"},
@@ -358,14 +519,32 @@ TEST(StudyServer, MalformedVotesAre400UnknownTrials404FutureTrials409) {
        "confidence"},
       {R"({"token": ")" + token + R"(", "trial": 0, "choice": "A", "comment": 7})", 400, "comment"},
       {R"({"token": ")" + token + R"(", "trial": 0, "choice": "A", "comment": ")" +
-           std::string(2001, 'x') + "\"}",
+           std::string(2001, 'x') + R"(", "shown": )" + shown_for(token, 0).dump() + "}",
        400, "comment"},
-      {R"({"token": ")" + token + R"(", "trial": 3, "choice": "A"})", 404, "unknown trial 3"},
-      {R"({"token": ")" + token + R"(", "trial": -1, "choice": "A"})", 404, "unknown trial -1"},
-      {R"({"token": ")" + token + R"(", "trial": 99999999999, "choice": "A"})", 404,
+      {R"({"token": ")" + token + R"(", "trial": 3, "choice": "A")" + sh + "}", 404,
+       "unknown trial 3"},
+      {R"({"token": ")" + token + R"(", "trial": -1, "choice": "A")" + sh + "}", 404,
+       "unknown trial -1"},
+      {R"({"token": ")" + token + R"(", "trial": 99999999999, "choice": "A")" + sh + "}", 404,
        "unknown trial"},
-      {R"({"token": ")" + token + R"(", "trial": 1, "choice": "A"})", 409,
+      {R"({"token": ")" + token + R"(", "trial": 1, "choice": "A")" + sh + "}", 409,
        "has not been shown yet"},
+      // `shown`: missing, of another type, without A or B, with more, ids that are not strings.
+      {vote0 + "}", 400, "shown"},
+      {vote0 + R"(, "shown": null})", 400, "shown"},
+      {vote0 + R"(, "shown": "A"})", 400, "shown"},
+      {vote0 + R"(, "shown": ["t0", "t1"]})", 400, "shown"},
+      {vote0 + R"(, "shown": {}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": "t0"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"B": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": "t0", "B": "t1", "original": "original"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": "t0", "C": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"a": "t0", "b": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": 1, "B": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": "t0", "B": null}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": ["t0"], "B": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": {"id": "t0"}, "B": "t1"}})", 400, "shown"},
+      {vote0 + R"(, "shown": {"A": true, "B": false}})", 400, "shown"},
   };
   for (const Case& k : cases) {
     const auto r = c.Post("/api/vote", k.body, "application/json");
@@ -450,13 +629,20 @@ TEST(StudyServer, AReloadOrARestartResumesWhereTheParticipantWas) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 200);
     EXPECT_EQ(json_of(r).at("index"), 1);
-    const auto v = c.Post("/api/vote", {{"Cookie", "kp_token=" + token}},
-                          R"({"trial": 1, "choice": "A"})", "application/json");
+    const auto v =
+        c.Post("/api/vote", {{"Cookie", "kp_token=" + token}},
+               Json{{"trial", 1}, {"choice", "A"}, {"shown", shown_for(token, 1)}}.dump(),
+               "application/json");
     ASSERT_TRUE(v);
     EXPECT_EQ(v->status, 200) << v->body;
   }
-  // A restart: a new server over the same database.
+  // A restart: a new server over the same database; the trial's track ids stay.
   const auto trials = assign(run.fx.study, 0);
+  Json before;
+  {
+    auto c = run.client();
+    before = trial_of(c, token);
+  }
   run.server->stop();
   run.server.reset();
   run.store.reset();
@@ -466,7 +652,9 @@ TEST(StudyServer, AReloadOrARestartResumesWhereTheParticipantWas) {
   Server again(run.fx.study, store, o);
   again.start();
   httplib::Client c("127.0.0.1", again.port());
-  EXPECT_EQ(trial_of(c, token).at("index"), 2);
+  const Json after = trial_of(c, token);
+  EXPECT_EQ(after.at("index"), 2);
+  EXPECT_EQ(shown_of(after), shown_of(before));
   EXPECT_EQ(vote(c, token, 0, "B")->status, 200);  // still idempotent
   EXPECT_EQ(vote(c, token, 0, "A")->status, 409);
   EXPECT_EQ(store.votes_of(token).size(), 2u);

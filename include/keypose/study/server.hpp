@@ -6,8 +6,10 @@
 //
 // The server reads every player file and song of the study once, at construction, and serves
 // only those (by dance id: no path from a request ever reaches the file system). A trial's player
-// data has its tracks renamed "A", "original", "B": the condition ids are never sent to a
-// participant. Every vote is committed (Store::record_vote) before the answer is sent.
+// data is locked (the page's player cannot reorder or relabel it) and has its tracks labelled "A",
+// "Original", "B", with ids of the trial's own (trial_track_id): the condition ids are never sent
+// to a participant. A vote names the ids the page drew under A and B and is refused (409) when they
+// are not the trial's. Every vote is committed (Store::record_vote) before the answer is sent.
 //
 // Threads: start() listens on a background thread pool; stop() (or the destructor) closes the
 // socket, lets requests in flight finish and joins. The Store must outlive the Server.
@@ -15,6 +17,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -70,6 +73,14 @@ class Server {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The id of the track that trial `trial` (0 … T−1) of the participant with `token` shows under
+/// the label `label` ('A' or 'B'; std::invalid_argument otherwise) in its player data: "t" and 16
+/// hex digits, a function of these three only — never of the condition behind the label, so it
+/// tells nothing of it — that differs between the two labels and, but for a 2^-64 chance, between
+/// trials and participants, and is the same after a restart. A vote's `shown` must name these ids
+/// (docs/study.md, "Votes").
+std::string trial_track_id(std::string_view token, std::int64_t trial, char label);
 
 /// Serves until `*stop` becomes true (polled every 100 ms; set it from a signal handler), then
 /// shuts down gracefully. `on_started` (may be null) is called once listening, with the server.
