@@ -88,6 +88,18 @@ foreach(study_case demo shared)
                        RESOURCE_LOCK browser)
 endforeach()
 
+# The trial page against participants who use every control (issue 22): every control of every
+# trial page clicked in shuffled orders, the labels checked after each against the tracks the
+# server sent and the poses drawn, every stored vote against the figure chosen, a broken page's
+# vote refused (tests/browser/study_controls.test.mjs). Skipped visibly like the others.
+foreach(study_case demo shared)
+  add_test(NAME study_controls_browser_${study_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_study_test.sh ${study_case} $<TARGET_FILE:keypose_cli>
+                   ${PROJECT_SOURCE_DIR} controls)
+  set_tests_properties(study_controls_browser_${study_case} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:"
+                       TIMEOUT 600 RESOURCE_LOCK browser)
+endforeach()
+
 # The Python module (tests/python, pytest; docs/python.md) from the build tree: PYTHONPATH is the
 # build's python/ folder and conftest.py refuses any other keypose. Two tests: what runs on the
 # built-in example, and what needs the shared data (skipped visibly when it is absent). When the

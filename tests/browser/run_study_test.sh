@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# A participant's whole study in headless Chromium (study.test.mjs), with the server killed and
-# restarted in the middle: builds a study of two dances with the CLI (4 trials per participant),
-# lets study.test.mjs serve it (`keypose study serve`, SIGKILLed after the second trial and
-# restarted on the same port, then stopped with SIGTERM), and checks the database with
-# `keypose study results`: one participant, every trial answered once, the choices the page made.
-# Usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR
+# The study's participant page in headless Chromium on a study of two dances built with the CLI
+# (4 trials per participant). `flow` (the default): a participant's whole study (study.test.mjs),
+# with the server killed and restarted in the middle: study.test.mjs serves it (`keypose study
+# serve`, SIGKILLed after the second trial and restarted on the same port, then stopped with
+# SIGTERM), and the database is checked with `keypose study results`: one participant, every
+# trial answered once, the choices the page made. `controls`: every control of every trial page
+# in shuffled orders, the labels checked against the drawn figures and the stored votes against
+# the figures chosen (study_controls.test.mjs).
+# Usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR [flow|controls]
 #   demo    two built-in examples (`keypose demo`, seeds 1 and 9)
 #   shared  two shared dances analysed (`keypose analyze`): dance/DANCE_W_1 and dance/DANCE_C_2
 #           of $KEYPOSE_TEST_DATA, else SOURCE_DIR/../shared/data
@@ -14,6 +17,11 @@ set -euo pipefail
 mode=$1
 cli=$2
 src=$3
+which=${4:-flow}
+case "$which" in
+  flow|controls) ;;
+  *) echo "usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR [flow|controls]" >&2; exit 2 ;;
+esac
 
 if ! command -v node >/dev/null 2>&1; then
   echo "SKIPPED: no Node.js (scripts/install-deps installs Debian's nodejs)"; exit 0
@@ -43,9 +51,16 @@ case "$mode" in
     run "$cli" analyze "$data/dance/DANCE_C_2" --out "$tmp/DANCE_C_2"
     dances=("$tmp/DANCE_W_1" "$tmp/DANCE_C_2")
     ;;
-  *) echo "usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR" >&2; exit 2 ;;
+  *) echo "usage: run_study_test.sh demo|shared KEYPOSE_BINARY SOURCE_DIR [flow|controls]" >&2; exit 2 ;;
 esac
 run "$cli" study create --out "$tmp/study/STUDY.json" --trials 4 "${dances[@]}"
+
+if [ "$which" = controls ]; then
+  node --test-reporter=spec "$src/tests/browser/study_controls.test.mjs" \
+    --cli "$cli" --study "$tmp/study/STUDY.json" --db "$tmp/votes.sqlite"
+  echo "PASS: $mode study, every control of every trial page; the stored votes are the figures chosen"
+  exit 0
+fi
 
 node --test-reporter=spec "$src/tests/browser/study.test.mjs" \
   --cli "$cli" --study "$tmp/study/STUDY.json" --db "$tmp/votes.sqlite" --choices "$tmp/choices.txt"
