@@ -9,7 +9,7 @@
   'use strict';
 
   const $ = (id) => document.getElementById(id);
-  const state = { token: null, trial: null, player: null, choice: null, busy: false };
+  const state = { token: null, trial: null, player: null, choice: null, busy: false, starting: false };
 
   function show(section) {
     for (const id of ['study-consent', 'study-trial', 'study-done']) $(id).hidden = id !== section;
@@ -96,11 +96,21 @@
     showTrial(r.json);
   }
 
+  // Once: a double click on the consent button must not make two participants (each takes a
+  // participant number, and the numbers counterbalance the sides).
   async function start() {
-    const r = await api('POST', '/api/participants', { consent: true });
-    if (r.status !== 201 || !r.json) { error((r.json && r.json.error) || 'Could not start (' + r.status + ').'); return; }
-    rememberToken(r.json.token);
-    await next();
+    if (state.starting) return;
+    state.starting = true;
+    $('study-start').disabled = true;
+    try {
+      const r = await api('POST', '/api/participants', { consent: true });
+      if (r.status !== 201 || !r.json) { error((r.json && r.json.error) || 'Could not start (' + r.status + ').'); return; }
+      rememberToken(r.json.token);
+      await next();
+    } finally {
+      state.starting = false;
+      $('study-start').disabled = false;
+    }
   }
 
   async function submit(ev) {

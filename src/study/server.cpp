@@ -13,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string_view>
 #include <thread>
@@ -158,6 +159,29 @@ struct Session {
   std::vector<bool> answered;
   std::size_t next = 0;  // first unanswered trial; trials.size() when done
 };
+
+// A request's JSON body, discarded (is_discarded()) when it is not JSON or an object holds a key
+// twice: RFC 8259 leaves which one counts to the parser, and a vote must mean one thing (nlohmann
+// keeps the last: {"choice": "A", "choice": "B"} would be a vote for B).
+Json parse_body(const std::string& text) {
+  std::vector<std::set<std::string>> open;  // the keys of each object being read
+  bool repeated = false;
+  Json body = Json::parse(
+      text,
+      [&](int /*depth*/, Json::parse_event_t event, Json& parsed) {
+        if (event == Json::parse_event_t::object_start) {
+          open.emplace_back();
+        } else if (event == Json::parse_event_t::object_end) {
+          if (!open.empty()) open.pop_back();
+        } else if (event == Json::parse_event_t::key && !open.empty() && parsed.is_string() &&
+                   !open.back().insert(parsed.get<std::string>()).second) {
+          repeated = true;
+        }
+        return true;
+      },
+      false);
+  return repeated ? Json(Json::value_t::discarded) : body;
+}
 
 void send_json(httplib::Response& res, int status, const Json& body) {
   res.status = status;
@@ -560,9 +584,9 @@ struct Server::Impl {
     });
 
     http.Post("/api/vote", [this](const httplib::Request& req, httplib::Response& res) {
-      const Json body = Json::parse(req.body, nullptr, false);
+      const Json body = parse_body(req.body);
       if (body.is_discarded() || !body.is_object())
-        return send_error(res, 400, "malformed JSON: expected an object");
+        return send_error(res, 400, "malformed JSON: expected an object, each key once");
       std::string token;
       if (const auto it = body.find("token"); it != body.end()) {
         if (!it->is_string()) return send_error(res, 400, "token: expected a string");

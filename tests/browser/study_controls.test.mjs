@@ -421,7 +421,7 @@ async function participant(browser, number, log) {
   watch(page, log);
   await page.goto(base + '/');
   let mark = log.trials.length;
-  await page.click('#study-start');
+  await page.dblclick('#study-start');  // a double click makes one participant (checked below)
   const total = study.trials_per_participant;
   let token = null;
   let answered = 0;
@@ -557,6 +557,12 @@ async function participant(browser, number, log) {
   }
   await page.waitForSelector('#study-done:not([hidden])');
   await context.close();
+  // One participant per person, however they clicked: the numbers counterbalance the sides.
+  const admin = server.out.match(/^admin {4}(http:\S+)$/m);
+  assert.ok(admin, `no admin address in the server's output:\n${server.out}`);
+  const progress = await (await fetch(admin[1].replace('/admin?', '/api/admin/progress?'))).json();
+  assert.equal(progress.participants, number + 1, `participants after ${number + 1} people: ${JSON.stringify(progress)}`);
+  assert.equal(progress.complete, number + 1);
 }
 
 test('every control of every trial page, in shuffled orders: each label stays on its track, and the vote stored is the figure chosen', async () => {

@@ -351,6 +351,12 @@ TEST(StudyServer, ASecondIdenticalVoteIsIdempotentAndADifferentOneIsAConflict) {
   EXPECT_EQ(trial_of(c, token).at("index"), 1);
 }
 
+// The condition under A in participant `token`'s first trial (what a vote for B must not store).
+std::string trials_of_0_a(const Running& run, const std::string& token) {
+  const std::optional<Participant> p = run.store->find_participant(token);
+  return assign(run.fx.study, static_cast<std::size_t>(p->number))[0].condition_a;
+}
+
 // The issue's bug: a participant swapped the figures with the player's controls, the labels
 // stayed, and the vote went to the condition they had not chosen. Now a vote names the tracks the
 // page drew under A and B; one naming any other track is refused with 409 "mismatch" and nothing
@@ -404,7 +410,13 @@ TEST(StudyServer, AVoteNamingTracksTheTrialDidNotShowUnderItsLabelsIs409AndNothi
   EXPECT_EQ(run.store->progress().votes, 0);
   EXPECT_EQ(trial_of(c, token).at("index"), 0);
 
-  const auto ok = vote(c, token, 0, "B", {{"shown", shown}});
+  // Fields a vote cannot set (the server fills them from the assignment) are ignored.
+  const auto ok = vote(c, token, 0, "B",
+                       {{"shown", shown},
+                        {"chosen_condition", trials_of_0_a(run, token)},
+                        {"condition_a", "uniform"},
+                        {"condition_b", "keypose"},
+                        {"dance_id", "d9"}});
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->status, 200) << ok->body;
   EXPECT_EQ(json_of(ok).at("status"), "recorded");
@@ -413,6 +425,8 @@ TEST(StudyServer, AVoteNamingTracksTheTrialDidNotShowUnderItsLabelsIs409AndNothi
   ASSERT_EQ(votes.size(), 1u);
   EXPECT_EQ(votes[0].choice, "B");
   EXPECT_EQ(votes[0].chosen_condition, trials[0].condition_b);
+  EXPECT_EQ(votes[0].condition_a, trials[0].condition_a);
+  EXPECT_EQ(votes[0].dance_id, trials[0].dance_id);
   // The track the page was given under B moves as the stored chosen condition.
   EXPECT_EQ(t0["player"]["tracks"][2]["origin"], origin_of(votes[0].chosen_condition));
 
@@ -545,6 +559,12 @@ TEST(StudyServer, MalformedVotesAre400UnknownTrials404FutureTrials409) {
       {vote0 + R"(, "shown": {"A": ["t0"], "B": "t1"}})", 400, "shown"},
       {vote0 + R"(, "shown": {"A": {"id": "t0"}, "B": "t1"}})", 400, "shown"},
       {vote0 + R"(, "shown": {"A": true, "B": false}})", 400, "shown"},
+      // A key twice: which one would count? (nlohmann keeps the last.)
+      {vote0 + R"(, "choice": "B", "shown": )" + shown_for(token, 0).dump() + "}", 400,
+       "each key once"},
+      {vote0 + R"(, "shown": {"A": "t0", "A": ")" + trial_track_id(token, 0, 'A') + R"(", "B": ")" +
+           trial_track_id(token, 0, 'B') + R"("}})",
+       400, "each key once"},
   };
   for (const Case& k : cases) {
     const auto r = c.Post("/api/vote", k.body, "application/json");
