@@ -535,9 +535,9 @@ struct Server::Impl {
 
     http.Post("/api/participants", [this](const httplib::Request& req, httplib::Response& res) {
       if (!req.body.empty()) {
-        const Json body = Json::parse(req.body, nullptr, false);
+        const Json body = parse_body(req.body);
         if (body.is_discarded() || !body.is_object())
-          return send_error(res, 400, "malformed JSON: expected an object");
+          return send_error(res, 400, "malformed JSON: expected an object, each key once");
         const auto c = body.find("consent");
         if (c != body.end() && !(c->is_boolean() && c->get<bool>())) {
           return send_error(res, 400, "consent: expected true");

@@ -581,6 +581,12 @@ TEST(StudyServer, MalformedVotesAre400UnknownTrials404FutureTrials409) {
   const auto bad = c.Post("/api/participants", "{{", "application/json");
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->status, 400);
+  // Consent said twice, once refused: which one counts? Neither.
+  const auto twice =
+      c.Post("/api/participants", R"({"consent": false, "consent": true})", "application/json");
+  ASSERT_TRUE(twice);
+  EXPECT_EQ(twice->status, 400);
+  EXPECT_THAT(json_of(twice).value("error", ""), HasSubstr("each key once"));
   EXPECT_EQ(run.store->progress().participants, 1);
 }
 
