@@ -92,6 +92,36 @@ void write_small_folder(const fs::path& dir, std::size_t frames = 4) {
   write_dance_folder(dir.string(), world, frames, 10, 10 + static_cast<long>(frames));
 }
 
+TEST(DanceFolder, TheSpanTimesTheFramesUnlessItDoesNotFitThem) {
+  TempDir tmp;
+  std::vector<double> world(100 * 23 * 3, 50.0);
+  for (std::size_t i = 0; i < world.size(); ++i) world[i] += static_cast<double>(i % 89);
+  struct Case {
+    long start, end;
+    double rate;
+    bool warns;
+  };
+  // 100 frames over 102 frames of span: 24.51 Hz; over 100: exactly 25; over 200 (12.5 Hz) or 0
+  // (start = end) the span cannot be the clock: 25 Hz with a warning naming config.json.
+  for (const Case c : {Case{10, 112, 25.0 * 100.0 / 102.0, false}, Case{10, 110, 25.0, false},
+                       Case{0, 200, 25.0, true}, Case{7, 7, 25.0, true}, Case{0, 95, 25.0 * 100.0 / 95.0, true}}) {
+    SCOPED_TRACE(::testing::Message() << c.start << "–" << c.end);
+    const fs::path dir = tmp / ("d" + std::to_string(c.end));
+    write_dance_folder(dir.string(), world, 100, c.start, c.end);
+    const motion::RawMotion raw = read_dance_folder(dir.string());
+    EXPECT_DOUBLE_EQ(raw.rate_hz, c.rate);
+    EXPECT_DOUBLE_EQ(raw.audio_offset_s, static_cast<double>(c.start) / 25.0);
+    EXPECT_EQ(raw.time_base.rule, c.rate == 25.0 && c.warns ? "nominal" : "span");
+    bool said = false;
+    for (const auto& w : raw.warnings) said = said || w.find("config.json") != std::string::npos;
+    if (c.rate == 25.0 && c.warns) EXPECT_TRUE(said);
+    EXPECT_EQ(read_dance_folder(dir.string(), DanceClock::nominal).rate_hz, 25.0);
+  }
+  EXPECT_EQ(parse_dance_clock("span"), DanceClock::span);
+  EXPECT_EQ(parse_dance_clock("nominal"), DanceClock::nominal);
+  EXPECT_THROW(parse_dance_clock("25"), OptionError);
+}
+
 TEST(DanceFolder, WriteReadRoundTrip) {
   TempDir tmp;
   std::vector<double> world(5 * 23 * 3);

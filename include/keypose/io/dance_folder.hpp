@@ -1,7 +1,7 @@
 // Reader (and writer) of the "Dance with Melody" folder format (Tang, Jia, Mao, ACM MM 2018):
 //
 //   DIR/skeletons.json  {"length":N, "center":[[x,y,z]×N], "skeletons":[[[x,y,z]×23]×N]}
-//                       centimetres, 25 frames per second, y up; skeletons relative to center
+//                       centimetres, nominally 25 frames per second, y up; skeletons relative to center
 //   DIR/config.json     {"start_position":S, "end_position":E}: the take covers the song from
 //                       S/25 s to E/25 s; its N frames spread over that span (DanceClock::span:
 //                       frame i plays at S/25 + i·(E−S)/(25·N) s), measured to line up the
