@@ -114,7 +114,9 @@ TEST(DanceFolder, TheSpanTimesTheFramesUnlessItDoesNotFitThem) {
     EXPECT_EQ(raw.time_base.rule, c.rate == 25.0 && c.warns ? "nominal" : "span");
     bool said = false;
     for (const auto& w : raw.warnings) said = said || w.find("config.json") != std::string::npos;
-    if (c.rate == 25.0 && c.warns) EXPECT_TRUE(said);
+    if (c.rate == 25.0 && c.warns) {
+      EXPECT_TRUE(said);
+    }
     EXPECT_EQ(read_dance_folder(dir.string(), DanceClock::nominal).rate_hz, 25.0);
   }
   EXPECT_EQ(parse_dance_clock("span"), DanceClock::span);
