@@ -124,7 +124,7 @@ const char* to_string(DanceClock clock) noexcept {
 DanceClock parse_dance_clock(std::string_view text) {
   if (text == "span") return DanceClock::span;
   if (text == "nominal") return DanceClock::nominal;
-  throw OptionError("dance_clock: expected span or nominal, got \"" + std::string(text) + "\"");
+  throw OptionError("--dance-clock: expected span or nominal, got \"" + std::string(text) + "\"");
 }
 
 motion::RawMotion read_dance_folder(const std::string& dir_string, DanceClock clock) {

@@ -146,7 +146,7 @@ const char* to_string(LevelMode mode) noexcept {
 LevelMode parse_level_mode(std::string_view text) {
   if (text == "auto") return LevelMode::automatic;
   if (text == "music") return LevelMode::music;
-  throw OptionError("beat level: expected auto or music, got \"" + std::string(text) + "\"");
+  throw OptionError("--beat-level: expected auto or music, got \"" + std::string(text) + "\"");
 }
 
 void LevelOptions::validate() const {

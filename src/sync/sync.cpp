@@ -308,7 +308,7 @@ const char* to_string(Mode mode) noexcept {
 Mode parse_mode(std::string_view text) {
   if (text == "auto") return Mode::automatic;
   if (text == "off") return Mode::off;
-  throw OptionError("sync: expected auto or off, got \"" + std::string(text) + "\"");
+  throw OptionError("--sync: expected auto or off, got \"" + std::string(text) + "\"");
 }
 
 void Options::validate() const {
@@ -319,8 +319,8 @@ void Options::validate() const {
       throw OptionError(ss.str());
     }
   };
-  range("sync search_s", search_s, 0.0, 60.0, " s (0 = one beat)");
-  range("sync max_drift", max_drift, 0.0, 0.1, "");
+  range("--sync-search-s", search_s, 0.0, 60.0, " s (0 = one beat)");
+  range("--sync-max-drift", max_drift, 0.0, 0.1, " (a ratio: 0.03 is ±3 %)");
   range("sync window_s", window_s, 4.0, 600.0, " s");
   if (!(std::isfinite(keypose_window_s) && keypose_window_s > 0.0 && keypose_window_s <= 1.0)) {
     throw OptionError("sync keypose_window_s: must be in (0, 1] s");

@@ -420,6 +420,30 @@ TEST_F(BatchRun, BrokenFileFailsTheOthersSucceedThenResumeForceAndChangedOptions
     const double dk = j["pca"]["keypose"]["error_total_m"].get<double>();
     EXPECT_EQ(rs[i].error_ratio, (rs[i].error_uniform_m - dk) / dk);
     EXPECT_EQ(rs[i].tempo_bpm, j["tempo_bpm"].get<double>());
+    // The clock and the evidence are result.json's too; a demo dance is beat-locked.
+    EXPECT_EQ(rs[i].tempo_music_bpm, j["tempo_music_bpm"].get<double>());
+    EXPECT_EQ(rs[i].rate_hz, j["rate_hz"].get<double>());
+    EXPECT_EQ(rs[i].sync_applied, j["sync"]["applied"].get<bool>());
+    EXPECT_EQ(rs[i].lock_bar, j["sync"]["lock_bar"].get<double>());
+    EXPECT_EQ(rs[i].beats_per_bar, j["sync"]["beats_per_bar"].get<std::size_t>());
+    EXPECT_EQ(rs[i].evidence_p, j["keypose_evidence"]["p_value"].get<double>());
+    EXPECT_EQ(rs[i].chance_share, j["keypose_evidence"]["chance_share"].get<double>());
+    EXPECT_TRUE(rs[i].locked);
+    // ... and survive the record's round trip.
+    const ItemRecord back = read_record((out / rs[i].name / "item.json").string());
+    EXPECT_EQ(back.evidence_p, rs[i].evidence_p);
+    EXPECT_EQ(back.locked, rs[i].locked);
+    EXPECT_EQ(back.lock_beat, rs[i].lock_beat);
+    EXPECT_EQ(back.sync_drift_ppm, rs[i].sync_drift_ppm);
+  }
+  {
+    const std::string csv = summary_csv(rs);
+    const std::string header = csv.substr(0, csv.find('\n'));
+    EXPECT_THAT(header, HasSubstr(",error_ratio,tempo_music_bpm,rate_hz,sync_applied,sync_offset_change_ms,"
+                                  "sync_drift_ppm,lock_beat,lock_bar,beats_per_bar,evidence_p,observed_share,"
+                                  "chance_share,locked,warnings,wall_s"));
+    const std::string html = corpus_html(rs, "t");
+    EXPECT_THAT(html, HasSubstr("Beat-locked: 3 of 3 items"));
   }
   EXPECT_TRUE(fs::exists(out / "broken" / "item.json"));
   EXPECT_FALSE(fs::exists(out / "broken" / "result.json"));

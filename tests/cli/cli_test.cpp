@@ -41,6 +41,10 @@ TEST(Cli, DemoWritesEveryOutput) {
   const auto r = run_cli("demo --out " + q(out));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("precision"));
+  EXPECT_THAT(r.out, HasSubstr("\nclock    span: nominal 25 Hz, song 2.00–66.00 s (1600 frames at 25 Hz)\n"));
+  EXPECT_THAT(r.out, HasSubstr("\nsync     auto: the pauses follow the beat"));
+  EXPECT_THAT(r.out, HasSubstr("\nevidence beat-locked: "));
+  EXPECT_THAT(r.out, HasSubstr("\nlock     beat "));
   for (const char* f : {"result.json", "energy.csv", "keyposes.csv", "latent_keypose.csv", "latent_uniform.csv",
                         "beats.txt", "truth.json", "report.html", "input/skeletons.json", "input/config.json",
                         "input/audio.wav"}) {
@@ -50,7 +54,8 @@ TEST(Cli, DemoWritesEveryOutput) {
   const std::string last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
   EXPECT_EQ(last, "report   " + fs::absolute(out / "report.html").lexically_normal().string() + "\n");
   const auto j = nlohmann::json::parse(test::read_text(out / "result.json"));
-  for (const char* k : {"frames", "rate_hz", "tempo_bpm", "beats_s", "candidates", "keyposes", "pose_space", "dim"}) {
+  for (const char* k : {"frames", "rate_hz", "tempo_bpm", "tempo_music_bpm", "tempo_choice", "beats_s",
+                        "candidates", "keyposes", "sync", "keypose_evidence", "pose_space", "dim"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   EXPECT_EQ(j["pose_space"], "heading");
@@ -181,10 +186,18 @@ TEST(Cli, BadOptionValuesExitOne) {
   ASSERT_EQ(d.exit_code, 0) << d.err;
   const fs::path in = tmp / "demo" / "input";
   for (const char* opt : {"--dim 0", "--dim 1000", "--window-s 0", "--min-bpm 200 --max-bpm 100",
-                          "--threshold-quantile 2", "--velocity-window-s -1"}) {
+                          "--threshold-quantile 2", "--velocity-window-s -1", "--sync-search-s -1",
+                          "--sync-search-s 61", "--sync-max-drift 0.2", "--sync-max-drift -0.01"}) {
     const auto r = run_cli("analyze " + q(in) + " " + opt + " --out " + q(tmp / "out"));
     EXPECT_EQ(r.exit_code, 1) << opt << ": " << r.err;
     EXPECT_THAT(r.err, HasSubstr("bad option")) << opt;
+    EXPECT_FALSE(fs::exists(tmp / "out"));
+  }
+  // Words outside their set are usage errors naming the option.
+  for (const char* opt : {"--sync on", "--beat-level half", "--window-centre bar", "--dance-clock 25"}) {
+    const auto r = run_cli("analyze " + q(in) + " " + opt + " --out " + q(tmp / "out"));
+    EXPECT_EQ(r.exit_code, 1) << opt << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(std::string(opt).substr(0, std::string(opt).find(' ')))) << opt;
     EXPECT_FALSE(fs::exists(tmp / "out"));
   }
 }

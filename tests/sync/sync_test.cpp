@@ -317,13 +317,13 @@ TEST(Options, InvalidValuesNameTheOptionAndItsRange) {
   Options o;
   EXPECT_NO_THROW(o.validate());
   o.search_s = -1.0;
-  EXPECT_THAT(message(o), HasSubstr("search_s: must be in [0, 60]"));
+  EXPECT_THAT(message(o), HasSubstr("--sync-search-s: must be in [0, 60]"));
   o = Options{};
   o.search_s = NAN;
-  EXPECT_THAT(message(o), HasSubstr("search_s"));
+  EXPECT_THAT(message(o), HasSubstr("--sync-search-s"));
   o = Options{};
   o.max_drift = 0.2;
-  EXPECT_THAT(message(o), HasSubstr("max_drift: must be in [0, 0.1]"));
+  EXPECT_THAT(message(o), HasSubstr("--sync-max-drift: must be in [0, 0.1]"));
   o = Options{};
   o.window_s = 1.0;
   EXPECT_THAT(message(o), HasSubstr("window_s: must be in [4, 600]"));
