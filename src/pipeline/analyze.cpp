@@ -107,6 +107,7 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
   options.reduce.validate(clip.markers());
   AnalyzeResult r;
   r.options = options;
+  r.read_rate_hz = clip.rate_hz();
   for (const auto& w : clip.warnings()) r.warnings.push_back("motion: " + w);
 
   // Song and its alignment.

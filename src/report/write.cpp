@@ -232,7 +232,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
           {"markers", clip.markers()},
           {"names", clip.names()},
           {"centre_markers", clip.centre_markers()},
-          {"rate_hz", clip.rate_hz()},
+          {"rate_hz", r.read_rate_hz > 0.0 ? r.read_rate_hz : clip.rate_hz()},
           {"time_base",
            {{"rule", clip.time_base().rule},
             {"nominal_rate_hz", num(clip.time_base().nominal_rate_hz)},

@@ -569,6 +569,89 @@ Estimate estimate(const MotionSignal& motion, std::span<const double> beats_s,
   return est;
 }
 
+namespace {
+
+/// Beats (song time) in the motion time of alignment `a`.
+std::vector<double> beats_motion(std::span<const double> song, const Alignment& a) {
+  std::vector<double> out;
+  out.reserve(song.size());
+  for (double b : song) out.push_back(a.motion_time_s(b));
+  return out;
+}
+
+/// Whether `e` is applied, and why in words; fills the evidence at the given alignment and at
+/// the estimate (on the grid the estimate was found on).
+struct Decision {
+  bool apply = false;
+  std::string why;
+  keypose::Evidence evidence_given;
+  keypose::Evidence evidence_estimate;
+};
+
+Decision decide(const motion::Clip& clip, const pause::Result& pauses, std::span<const double> beats_s,
+                std::span<const std::vector<double>> other_grids, const Alignment& given,
+                const Estimate& e, const Options& options) {
+  Decision d;
+  const Alignment& a = e.alignment;
+  const std::string what = "offset " + ms(a.offset_s - given.offset_s) + ", drift " + ppm(a.rate_ratio);
+  const std::span<const double> grid =
+      e.grid == 0 ? beats_s : std::span<const double>(other_grids[e.grid - 1]);
+  d.evidence_given =
+      keypose::keypose_evidence(clip, beats_motion(grid, given), pauses.candidates, options.keypose_window_s);
+  d.evidence_estimate =
+      keypose::keypose_evidence(clip, beats_motion(grid, a), pauses.candidates, options.keypose_window_s);
+  const double before = d.evidence_given.p_value;
+  const double after = d.evidence_estimate.p_value;
+  std::ostringstream why;
+  if (e.basis == "pauses") {
+    d.apply = after < kStrongP && after * kImprovementFactor <= before;
+    if (e.grid != 0 && d.apply) {
+      // Found on another metrical level: only when the pauses follow that level, not the
+      // music's (the beat level's own rule, level.hpp). An offset read on a slower grid is known
+      // only modulo its longer period, and pauses once per bar would otherwise pull the music
+      // by most of a beat.
+      const keypose::Evidence music = keypose::keypose_evidence(
+          clip, beats_motion(beats_s, a), pauses.candidates, options.keypose_window_s);
+      if (after * kOtherLevelFactor > music.p_value) {
+        d.apply = false;
+        why << "the pauses follow another metrical level (p " << p_text(e.p_value) << "): estimate "
+            << what << "; keypose evidence there p " << p_text(before) << " → " << p_text(after)
+            << ", but on the music's beats p " << p_text(music.p_value)
+            << ": the dance follows the music's level as much, so that estimate is not used";
+      }
+    }
+    if (why.tellp() == 0) {
+      why << "the pauses follow the beat" << (e.grid == 0 ? std::string() : " of another metrical level")
+          << " (p " << p_text(e.p_value) << "): estimate " << what << "; keypose evidence p "
+          << p_text(before) << " → " << p_text(after)
+          << (d.apply ? ": applied" : ": not a clear improvement, the given sync is used");
+    }
+  } else {
+    const bool significant = std::abs(a.rate_ratio - 1.0) > 2.0 * e.rate_ratio_se;
+    const bool gain = e.statistic - e.statistic_given >= kMinStatisticGain;
+    const bool keeps = !(d.evidence_given.locked && !d.evidence_estimate.locked);
+    d.apply = significant && gain && keeps;
+    why << "the motion's energy follows "
+        << (e.beats_per_cycle == 1 ? std::string("the beat")
+                                   : "a bar of " + std::to_string(e.beats_per_cycle) + " beats")
+        << " (p " << p_text(e.p_value) << "), not the pauses: estimate drift " << ppm(a.rate_ratio)
+        << " ± " << std::round(e.rate_ratio_se * 1e6) << " ppm (the offset cannot be told)";
+    if (d.apply) {
+      why << ": applied";
+    } else if (!significant) {
+      why << ": within its error of none, not applied";
+    } else if (!gain) {
+      why << ": locks little better than the given clock, not applied";
+    } else {
+      why << ": it would lose the keyposes' beat-locking, not applied";
+    }
+  }
+  d.why = why.str();
+  return d;
+}
+
+}  // namespace
+
 Result synchronise(const motion::Clip& clip, const pause::Result& pauses,
                    std::span<const double> beats_s, const Alignment& given, const Options& options,
                    std::span<const std::vector<double>> other_grids) {
@@ -578,12 +661,6 @@ Result synchronise(const motion::Clip& clip, const pause::Result& pauses,
   r.given = given;
   r.used = given;
   const MotionSignal signal = motion_signal(clip, pauses);
-  const auto beats_motion = [](std::span<const double> song, const Alignment& a) {
-    std::vector<double> out;
-    out.reserve(song.size());
-    for (double b : song) out.push_back(a.motion_time_s(b));
-    return out;
-  };
   r.evidence_given = keypose::keypose_evidence(clip, beats_motion(beats_s, given), pauses.candidates,
                                                options.keypose_window_s);
   if (options.mode == Mode::off) {
@@ -592,57 +669,32 @@ Result synchronise(const motion::Clip& clip, const pause::Result& pauses,
     return r;
   }
   r.estimate = estimate(signal, beats_s, given, options, other_grids);
-  const Estimate& e = r.estimate;
-  const Alignment& a = e.alignment;
-  const std::string what = "offset " + ms(a.offset_s - given.offset_s) + ", drift " + ppm(a.rate_ratio);
-  if (e.basis == "none") {
+  if (r.estimate.basis == "none") {
     r.decision =
         "no estimate: neither the pauses nor the motion's energy follow the beats strongly enough "
         "(p < " + p_text(kStrongP) + " after the search) to tell the offset or the drift; the given sync is used";
   } else {
-    // The evidence on the grid the estimate was found on (a metrical level of the music's, when
-    // the pauses follow one).
-    const std::span<const double> grid =
-        e.grid == 0 ? beats_s : std::span<const double>(other_grids[e.grid - 1]);
-    if (e.grid != 0) {
-      r.evidence_given =
-          keypose::keypose_evidence(clip, beats_motion(grid, given), pauses.candidates, options.keypose_window_s);
-    }
-    r.evidence_estimate =
-        keypose::keypose_evidence(clip, beats_motion(grid, a), pauses.candidates, options.keypose_window_s);
-    const double before = r.evidence_given.p_value;
-    const double after = r.evidence_estimate.p_value;
-    bool apply = false;
-    std::ostringstream why;
-    if (e.basis == "pauses") {
-      apply = after < kStrongP && after * kImprovementFactor <= before;
-      why << "the pauses follow the beat" << (e.grid == 0 ? std::string() : " of another metrical level")
-          << " (p " << p_text(e.p_value) << "): estimate " << what
-          << "; keypose evidence p " << p_text(before) << " → " << p_text(after);
-      why << (apply ? ": applied" : ": not a clear improvement, the given sync is used");
-    } else {
-      const bool significant = std::abs(a.rate_ratio - 1.0) > 2.0 * e.rate_ratio_se;
-      const bool gain = e.statistic - e.statistic_given >= kMinStatisticGain;
-      const bool keeps = !(r.evidence_given.locked && !r.evidence_estimate.locked);
-      apply = significant && gain && keeps;
-      why << "the motion's energy follows " << (e.beats_per_cycle == 1 ? std::string("the beat")
-                                                                       : "a bar of " + std::to_string(e.beats_per_cycle) + " beats")
-          << " (p " << p_text(e.p_value) << "), not the pauses: estimate drift " << ppm(a.rate_ratio)
-          << " ± " << std::round(e.rate_ratio_se * 1e6) << " ppm (the offset cannot be told)";
-      if (apply) {
-        why << ": applied";
-      } else if (!significant) {
-        why << ": within its error of none, not applied";
-      } else if (!gain) {
-        why << ": locks little better than the given clock, not applied";
+    Decision d = decide(clip, pauses, beats_s, other_grids, given, r.estimate, options);
+    if (!d.apply && r.estimate.grid != 0) {
+      // The pauses followed another level but the dance does not: estimate again on the music's
+      // beats alone (its pauses, else its energy).
+      const Estimate again = estimate(signal, beats_s, given, options);
+      if (again.basis != "none") {
+        Decision d2 = decide(clip, pauses, beats_s, other_grids, given, again, options);
+        d2.why = d.why + "; " + d2.why;
+        r.estimate = again;
+        d = std::move(d2);
       } else {
-        why << ": it would lose the keyposes' beat-locking, not applied";
+        d.why += "; on the music's beats alone there is no estimate either: the given sync is used";
       }
     }
-    r.decision = why.str();
-    if (apply) {
-      r.used = a;
-      r.applied = !(a == given);
+    r.decision = d.why;
+    r.evidence_given = d.evidence_given;
+    r.evidence_estimate = d.evidence_estimate;
+    const Estimate& e = r.estimate;
+    if (d.apply) {
+      r.used = e.alignment;
+      r.applied = !(e.alignment == given);
     }
     if (e.offset_at_bound) {
       r.warnings.push_back(

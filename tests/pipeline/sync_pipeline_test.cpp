@@ -165,6 +165,38 @@ TEST(BeatLevel, AThreeFourExampleWhoseAccentsSuggestDoubleTimeKeepsItsTempo) {
   EXPECT_FALSE(m.evidence.locked);
 }
 
+TEST(BeatLevel, TheSyncOfADoubleTimeSongIsFoundOnTheDancesLevel) {
+  // The 3/4 example with a song late and slow: the music alone is at double time, where the
+  // pauses (on every other beat) hardly lock; on its ×½ level they do, and the estimate found
+  // there is applied because the dance follows that level.
+  TempDir tmp;
+  demo::DemoOptions o;
+  o.tempo_bpm = 87.0;
+  o.beats_per_bar = 3;
+  o.eighth_accents = true;
+  o.song_offset_error_s = 0.23;
+  o.song_drift = 0.008;
+  const DemoRun r = run_demo(tmp / "waltz", o);
+  const sync::Result& s = r.result.sync;
+  EXPECT_TRUE(s.applied) << s.decision;
+  EXPECT_NE(s.estimate.grid, 0u);
+  EXPECT_NEAR(s.used.offset_s, r.truth.true_offset_s, kOffsetToleranceS);
+  EXPECT_NEAR(s.used.rate_ratio, r.truth.true_rate_ratio, kRatioTolerance);
+  EXPECT_NEAR(r.result.beats.tempo_bpm, 87.0 / 1.008, 1.0);
+  EXPECT_GE(r.score.precision, kMinScore);
+  EXPECT_GE(r.score.recall, 0.9);  // its long holds' pauses sit near the window's edge
+}
+
+TEST(SyncPipeline, PausesOncePerBarDoNotPullTheSong) {
+  // DANCE_C_2's pauses lock to every other beat (its ×½ level, p ≈ 5e-4 there after a shift of
+  // 0.4 s) but no more than to the music's own beats: that estimate is not used.
+  KEYPOSE_REQUIRE_SHARED(dir, "dance/DANCE_C_2");
+  const pipeline::AnalyzeResult r = pipeline::analyze(dir.string());
+  EXPECT_FALSE(r.sync.applied) << r.sync.decision;
+  EXPECT_THAT(r.sync.decision, HasSubstr("the dance follows the music's level as much"));
+  EXPECT_EQ(r.audio.offset_s, 156.0 / 25.0);
+}
+
 TEST(BeatLevel, AWaltzTrackedAtDoubleTimeReturnsToItsBar) {
   // A real slow waltz whose music level is given at double time (its beats and their midpoints):
   // the dancers' motion repeats every 3 beats of 87 BPM, 6 of the doubled grid, which no cycle of

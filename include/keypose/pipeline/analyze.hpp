@@ -53,6 +53,7 @@ struct AudioFacts {
 
 struct AnalyzeResult {
   motion::Clip clip;  ///< on the clock used (its rate is the effective one, after the sync)
+  double read_rate_hz = 0.0;  ///< the motion's rate as read (time_base), before the sync
   AudioFacts audio;
   pause::Result pauses;
   /// The beats used (song time): the music's, or the level the motion supports (`level`); its

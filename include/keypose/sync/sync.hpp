@@ -180,6 +180,10 @@ struct Result {
 inline constexpr double kStrongP = 1e-3;
 inline constexpr double kImprovementFactor = 100.0;
 inline constexpr double kMinStatisticGain = 10.0;
+/// An estimate from the pauses on another metrical level than the music's is applied only when
+/// its evidence there is this many times stronger than on the music's beats (the beat level's
+/// kLevelFactor): the dance follows that level.
+inline constexpr double kOtherLevelFactor = 1000.0;
 
 /// Measures at `given`, estimates (mode automatic) and decides. `clip` and `pauses` are on the
 /// clock of `given` (motion time = frame / clip rate).
