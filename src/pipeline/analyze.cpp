@@ -53,6 +53,10 @@ std::string not_locked_advice(const AnalyzeResult& r) {
     return "no pause candidates at all, so no keypose can be beat-locked: the motion never falls "
            "below the energy threshold (try a higher --threshold-quantile or --threshold-m-s)";
   }
+  if (e.beats == 0) {
+    return "no beats on the motion's valid frames, so no keypose can be beat-locked: the song is "
+           "silent, too short, or does not overlap the motion (check --audio and --audio-offset-s)";
+  }
   ss << "not beat-locked beyond chance: " << static_cast<int>(std::lround(100.0 * e.observed_share))
      << " % of the beats have a pause within ±" << e.window_s << " s, and "
      << static_cast<int>(std::lround(100.0 * e.chance_share)) << " % would by chance (p "

@@ -31,7 +31,9 @@ class Grid {
       ++k;
     }
     cursor = k;
-    return static_cast<double>(k) + (s - b_[k]) / (b_[k + 1] - b_[k]);
+    const double w = b_[k + 1] - b_[k];
+    if (!(w > 0.0)) return kNaN;  // two beats at one time: no phase between them
+    return static_cast<double>(k) + (s - b_[k]) / w;
   }
 
   /// b_{k+1} − b_k (k + 1 < size()).

@@ -19,6 +19,8 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// The motion energy is scanned at most at about this rate (MotionSignal::energy).
+constexpr double kSignalRateHz = 25.0;
 /// Fewer pauses than this give no estimate from the pauses.
 constexpr std::size_t kMinCandidates = 8;
 /// A cycle counts when it has at least this share of the frames its span holds (and 3).
@@ -373,13 +375,20 @@ PhaseStats phase_stats(std::span<const double> phases, std::size_t bins) {
 
 MotionSignal motion_signal(const motion::Clip& clip, const pause::Result& pauses) {
   MotionSignal m;
-  m.rate_hz = clip.rate_hz();
-  m.energy.assign(clip.frames(), kNaN);
-  for (std::size_t f = 0; f < clip.frames(); ++f) {
-    if (!clip.valid(f)) continue;
-    const double g = f < pauses.energy_global_m_s.size() ? pauses.energy_global_m_s[f] : kNaN;
-    const double l = f < pauses.energy_local_m_s.size() ? pauses.energy_local_m_s[f] : kNaN;
-    m.energy[f] = g + l;  // NaN when either is
+  // The energy at most kSignalRateHz: means of blocks of k frames (a block with an undefined
+  // frame is undefined). The energy is already smooth over its 0.2-s differentiation window, and
+  // the locks scan it hundreds of times (a 120-Hz take would cost five times as much for nothing).
+  const auto k = std::max<std::size_t>(1, static_cast<std::size_t>(clip.rate_hz() / kSignalRateHz));
+  m.rate_hz = clip.rate_hz() / static_cast<double>(k);
+  m.energy.assign(clip.frames() / k, kNaN);
+  for (std::size_t i = 0; i < m.energy.size(); ++i) {
+    double sum = 0.0;
+    for (std::size_t f = i * k; f < (i + 1) * k; ++f) {
+      const double g = f < pauses.energy_global_m_s.size() ? pauses.energy_global_m_s[f] : kNaN;
+      const double l = f < pauses.energy_local_m_s.size() ? pauses.energy_local_m_s[f] : kNaN;
+      sum += clip.valid(f) ? g + l : kNaN;  // NaN when either is
+    }
+    m.energy[i] = sum / static_cast<double>(k);
   }
   for (const pause::Candidate& c : pauses.candidates) m.candidates_s.push_back(c.time_s);
   std::sort(m.candidates_s.begin(), m.candidates_s.end());

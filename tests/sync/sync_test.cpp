@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "keypose/error.hpp"
+#include "support/synthetic.hpp"
 #include "sync/grid_internal.hpp"
 
 namespace keypose::sync {
@@ -333,6 +334,47 @@ TEST(Options, InvalidValuesNameTheOptionAndItsRange) {
   EXPECT_EQ(parse_mode("auto"), Mode::automatic);
   EXPECT_EQ(parse_mode("off"), Mode::off);
   EXPECT_THROW(parse_mode("on"), OptionError);
+}
+
+}  // namespace
+}  // namespace keypose::sync
+
+namespace keypose::sync {
+namespace {
+
+TEST(MotionSignal, AFastCaptureIsScannedAtAboutTwentyFiveHertz) {
+  // 100 Hz: blocks of 4 frames; a block with an undefined frame is undefined.
+  const motion::Clip clip = test::make_clip(41, 1, 100.0, [](std::size_t f, std::size_t) {
+    return std::array<double, 3>{0.01 * static_cast<double>(f * f), 0.0, 0.0};
+  });
+  pause::Result p;
+  p.energy_global_m_s.assign(41, 1.0);
+  p.energy_local_m_s.assign(41, 0.0);
+  for (std::size_t f = 0; f < 41; ++f) p.energy_local_m_s[f] = static_cast<double>(f);
+  p.energy_global_m_s[9] = NAN;
+  p.candidates = {pause::Candidate{7, 0.07, pause::Source::global, 0.0, 0.0}};
+  const MotionSignal m = motion_signal(clip, p);
+  EXPECT_DOUBLE_EQ(m.rate_hz, 25.0);
+  ASSERT_EQ(m.energy.size(), 10u);
+  EXPECT_DOUBLE_EQ(m.energy[0], 1.0 + 1.5);  // frames 0–3
+  EXPECT_TRUE(std::isnan(m.energy[2]));      // frames 8–11 hold the undefined frame 9
+  EXPECT_DOUBLE_EQ(m.energy[9], 1.0 + 37.5);
+  EXPECT_EQ(m.candidates_s, (std::vector<double>{0.07}));  // times stay exact
+  // At 25 Hz (or a little below, a dance folder's span clock) every frame is kept.
+  const motion::Clip slow = test::make_clip(41, 1, 24.8, [](std::size_t f, std::size_t) {
+    return std::array<double, 3>{0.01 * static_cast<double>(f * f), 0.0, 0.0};
+  });
+  const MotionSignal s = motion_signal(slow, p);
+  EXPECT_DOUBLE_EQ(s.rate_hz, 24.8);
+  EXPECT_EQ(s.energy.size(), 41u);
+}
+
+TEST(Grid, TwoBeatsAtOneTimeHaveNoPhaseBetweenThem) {
+  const std::vector<double> b = {1.0, 1.5, 1.5, 2.0};
+  const detail::Grid g(b);
+  std::size_t c = 0;
+  EXPECT_DOUBLE_EQ(g.index(1.25, c), 0.5);
+  EXPECT_DOUBLE_EQ(g.index(1.75, c), 2.5);
 }
 
 }  // namespace

@@ -97,11 +97,13 @@ double rayleigh_p(double n, double resultant_length);
 
 /// The motion as the sync sees it.
 struct MotionSignal {
-  double rate_hz = 0.0;
-  std::vector<double> energy;        ///< per frame: E_G + E_L, NaN where undefined or invalid
+  double rate_hz = 0.0;              ///< of `energy`
+  /// E_G + E_L, NaN where undefined or invalid: per frame, or for a motion at 50 Hz or more the means
+  /// of blocks of ⌊rate / 25⌋ frames (the energy is smooth over its 0.2-s window already).
+  std::vector<double> energy;
   std::vector<double> candidates_s;  ///< pause candidates, motion time, ascending
 };
-/// From a clip and its pauses.
+/// From a clip and its pauses (motion time = frame / the clip's rate).
 MotionSignal motion_signal(const motion::Clip& clip, const pause::Result& pauses);
 
 /// One window of the drift view.
