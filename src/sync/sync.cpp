@@ -27,6 +27,10 @@ constexpr std::size_t kMinCandidates = 8;
 constexpr double kMinCycleCoverage = 0.75;
 /// The ratio grid's step: the phase of the last cycle moves by a tenth of a cycle per step.
 constexpr double kStepCycles = 0.1;
+/// The energy's grid is coarser: its lock falls off over half a cycle of drift (its peak is as
+/// wide as the whole take's phase moving by a cycle), a quarter cycle per step samples it twice
+/// within that, and the golden section finds the top.
+constexpr double kEnergyStepCycles = 0.25;
 /// The longest ratio grid (an hour-long take at ±10 %: steps are then coarser).
 constexpr std::size_t kMaxGridSteps = 20001;
 /// Golden-section iterations of the refinement (the bracket shrinks by 0.618 each).
@@ -490,7 +494,7 @@ Estimate estimate(const MotionSignal& motion, std::span<const double> beats_s,
       return energy_lock(motion, grid, Alignment{given.offset_s, ratio}, m).lock;
     };
     const auto [ratio, value, at_bound] =
-        maximise_ratio(lock_of, drift, kStepCycles * static_cast<double>(m) * P / T);
+        maximise_ratio(lock_of, drift, kEnergyStepCycles * static_cast<double>(m) * P / T);
     (void)value;
     const Lock l = energy_lock(motion, grid, Alignment{given.offset_s, ratio}, m);
     const double p = std::min(1.0, l.p_value * cells(static_cast<double>(m) * P));
