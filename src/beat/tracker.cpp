@@ -684,6 +684,30 @@ void decode_on_thread(audio::Decoder& decoder, detail::OnsetStream& stream) {
 
 }  // namespace
 
+namespace detail {
+
+std::vector<double> comb_scores(std::span<const float> d, std::span<const double> lags) {
+  std::vector<double> out(lags.size(), 0.0);
+  if (d.empty() || lags.empty()) return out;
+  double longest = 0.0;
+  for (double l : lags) longest = std::max(longest, l);
+  const auto top = static_cast<std::size_t>(std::ceil(longest * kCombMultiples)) + 1;
+  const std::vector<double> x = centred_smoothed(d, kAutocorrelationSmoothingValues);
+  const std::vector<double> a = autocorrelation(x, 1, top);
+  const auto at = [&](double lag) {
+    const auto i = static_cast<std::size_t>(lag);
+    const double frac = lag - static_cast<double>(i);
+    return i + 1 < a.size() ? a[i] + frac * (a[i + 1] - a[i]) : 0.0;
+  };
+  for (std::size_t k = 0; k < lags.size(); ++k) {
+    if (!(lags[k] >= 1.0)) continue;
+    for (std::size_t m = 1; m <= kCombMultiples; ++m) out[k] += at(lags[k] * static_cast<double>(m));
+  }
+  return out;
+}
+
+}  // namespace detail
+
 const char* to_string(TempoMode mode) noexcept {
   return mode == TempoMode::dynamic ? "dynamic" : "constant";
 }

@@ -6,16 +6,16 @@
 #include <sstream>
 
 #include "keypose/error.hpp"
+#include "beat/comb_internal.hpp"
 #include "sync/lock_internal.hpp"
 
 namespace keypose::sync {
 
 namespace {
 
+using detail::p_text;
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-/// The onset function is smoothed by a Gaussian of this many values before its autocorrelation,
-/// as the tracker's step 1 does (docs/beat.md).
-constexpr double kOnsetSigma = 2.0;
 /// Onset strength at a beat: the largest value within ± this many onset values.
 constexpr std::size_t kOnsetReach = 2;
 /// Fewer music beats than this: no other level is offered.
@@ -40,56 +40,6 @@ const std::vector<Candidate>& candidates() {
   return list;
 }
 
-/// Mean-removed onset function smoothed by a Gaussian of σ values.
-std::vector<double> smoothed(std::span<const float> d, double sigma) {
-  const std::size_t n = d.size();
-  std::vector<double> out(n, 0.0);
-  if (n == 0) return out;
-  double mean = 0.0;
-  for (float v : d) mean += static_cast<double>(v);
-  mean /= static_cast<double>(n);
-  const auto half = static_cast<std::ptrdiff_t>(std::ceil(3.0 * sigma));
-  std::vector<double> kernel;
-  double ksum = 0.0;
-  for (std::ptrdiff_t k = -half; k <= half; ++k) {
-    const double w = std::exp(-0.5 * static_cast<double>(k * k) / (sigma * sigma));
-    kernel.push_back(w);
-    ksum += w;
-  }
-  for (double& w : kernel) w /= ksum;
-  for (std::size_t t = 0; t < n; ++t) {
-    double acc = 0.0;
-    for (std::ptrdiff_t k = -half; k <= half; ++k) {
-      const auto i = static_cast<std::ptrdiff_t>(t) + k;
-      if (i < 0 || i >= static_cast<std::ptrdiff_t>(n)) continue;
-      acc += kernel[static_cast<std::size_t>(k + half)] * (static_cast<double>(d[static_cast<std::size_t>(i)]) - mean);
-    }
-    out[t] = acc;
-  }
-  return out;
-}
-
-/// Biased autocorrelation at a fractional lag (linear between whole lags).
-double autocorrelation(const std::vector<double>& x, double lag) {
-  const auto at = [&](std::size_t l) {
-    if (l >= x.size()) return 0.0;
-    double s = 0.0;
-    for (std::size_t t = 0; t + l < x.size(); ++t) s += x[t] * x[t + l];
-    return s / static_cast<double>(x.size());
-  };
-  if (!(lag >= 0.0)) return 0.0;
-  const auto l = static_cast<std::size_t>(lag);
-  const double f = lag - static_cast<double>(l);
-  return (1.0 - f) * at(l) + f * at(l + 1);
-}
-
-/// The tracker's metrical comb, a(L) + a(2L) + a(3L) + a(4L).
-double comb(const std::vector<double>& x, double lag) {
-  double s = 0.0;
-  for (int k = 1; k <= 4; ++k) s += autocorrelation(x, k * lag);
-  return s;
-}
-
 /// Mean over `beats` (song time) of the largest onset value within ±kOnsetReach values.
 double onset_at(const beat::BeatResult& music, std::span<const double> beats) {
   const auto& d = music.onset;
@@ -110,12 +60,6 @@ double onset_at(const beat::BeatResult& music, std::span<const double> beats) {
   return n > 0 ? s / static_cast<double>(n) : 0.0;
 }
 
-std::string p_text(double p) {
-  std::ostringstream ss;
-  ss.precision(2);
-  ss << p;
-  return ss.str();
-}
 
 std::string bpm_text(double bpm) {
   std::ostringstream ss;
@@ -175,15 +119,19 @@ std::vector<Level> metrical_levels(const beat::BeatResult& music, const LevelOpt
     return levels;
   }
   const detail::Grid grid(beats);
-  const std::vector<double> onset = smoothed(music.onset, kOnsetSigma);
   const double period_values = 60.0 / music.tempo_bpm * music.onset_rate_hz;
-  const double music_comb = comb(onset, period_values);
+  std::vector<double> lags = {period_values};
+  for (const Candidate& c : candidates()) lags.push_back(period_values / c.factor);
+  const std::vector<double> combs = beat::detail::comb_scores(music.onset, lags);
+  const double music_comb = combs[0];
+  std::size_t next_comb = 1;
   const double music_onset = onset_at(music, beats);
   const double last = static_cast<double>(beats.size() - 1);
   for (const Candidate& c : candidates()) {
+    const double comb = combs[next_comb++];
     if (c.factor == 1.0) continue;
     const double tempo = music.tempo_bpm * c.factor;
-    const double salience = music_comb > 0.0 ? comb(onset, period_values / c.factor) / music_comb : 0.0;
+    const double salience = music_comb > 0.0 ? comb / music_comb : 0.0;
     const bool in_range = tempo >= options.min_bpm && tempo <= options.max_bpm;
     for (double phase : c.phases) {
       Level l;

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <sstream>
+#include <string>
 
 #include "keypose/sync/sync.hpp"
 #include "sync/grid_internal.hpp"
@@ -12,5 +14,13 @@ namespace keypose::sync::detail {
 /// times [t_lo, t_hi) (sync.hpp, "energy lock").
 Lock energy_lock(const MotionSignal& motion, const Grid& grid, const Alignment& alignment,
                  int beats_per_cycle, double t_lo = -INFINITY, double t_hi = INFINITY);
+
+/// A p-value in two significant digits, for the decisions' words ("0.014", "5.4e-17").
+inline std::string p_text(double p) {
+  std::ostringstream ss;
+  ss.precision(2);
+  ss << p;
+  return ss.str();
+}
 
 }  // namespace keypose::sync::detail

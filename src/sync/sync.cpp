@@ -37,6 +37,7 @@ constexpr std::size_t kMaxGridSteps = 20001;
 constexpr int kRefineIterations = 40;
 
 using detail::energy_lock;
+using detail::p_text;
 using detail::Grid;
 
 double wrap_half(double x) { return x - std::floor(x + 0.5); }  // into [−½, ½)
@@ -205,12 +206,6 @@ std::string ppm(double ratio) {
   return ss.str();
 }
 
-std::string p_text(double p) {
-  std::ostringstream ss;
-  ss.precision(2);
-  ss << p;
-  return ss.str();
-}
 
 }  // namespace
 
