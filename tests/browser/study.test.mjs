@@ -9,9 +9,9 @@
 //        node study.test.mjs --why-not  (prints why it cannot run, or nothing)
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
 import { writeFileSync } from 'node:fs';
 import { launch, whyNoBrowser } from './lib/browser.mjs';
+import { serveStudy } from './lib/study_server.mjs';
 
 if (process.argv[2] === '--why-not') {
   const why = whyNoBrowser();
@@ -26,21 +26,7 @@ for (const k of ['cli', 'study', 'db', 'choices']) {
 
 // `keypose study serve` on `port` (0: any free one); resolves once it prints its address.
 function serve(port) {
-  return new Promise((resolve, reject) => {
-    const child = spawn(args.cli, ['study', 'serve', args.study, '--db', args.db, '--port', String(port)],
-                        { stdio: ['ignore', 'pipe', 'pipe'] });
-    const server = { child, out: '', err: '', url: null };
-    server.exited = new Promise((done) => child.on('exit', (code, signal) => done({ code, signal })));
-    child.stdout.on('data', (d) => {
-      server.out += d;
-      const m = server.out.match(/^serving {2}(http:\/\/127\.0\.0\.1:\d+)\//m);
-      if (m && !server.url) { server.url = m[1]; resolve(server); }
-    });
-    child.stderr.on('data', (d) => { server.err += d; });
-    server.exited.then(({ code, signal }) => {
-      if (!server.url) reject(new Error(`the server exited (${code ?? signal}) before serving:\n${server.out}${server.err}`));
-    });
-  });
+  return serveStudy(args.cli, args.study, args.db, port);
 }
 
 let base = null;

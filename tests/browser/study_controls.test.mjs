@@ -21,11 +21,12 @@
 //        node study_controls.test.mjs --why-not  (prints why it cannot run, or nothing)
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { execFileSync, spawn } from 'node:child_process';
+import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { launch, whyNoBrowser } from './lib/browser.mjs';
+import { serveStudy } from './lib/study_server.mjs';
 
 if (process.argv[2] === '--why-not') {
   const why = whyNoBrowser();
@@ -153,21 +154,7 @@ function conditionOfData(track) {
 // ---- the server and the database ------------------------------------------------------------------
 
 function serve() {
-  return new Promise((resolve, reject) => {
-    const child = spawn(args.cli, ['study', 'serve', args.study, '--db', args.db, '--port', '0'],
-                        { stdio: ['ignore', 'pipe', 'pipe'] });
-    const server = { child, out: '', err: '', url: null };
-    server.exited = new Promise((done) => child.on('exit', (code, signal) => done({ code, signal })));
-    child.stdout.on('data', (d) => {
-      server.out += d;
-      const m = server.out.match(/^serving {2}(http:\/\/127\.0\.0\.1:\d+)\//m);
-      if (m && !server.url) { server.url = m[1]; resolve(server); }
-    });
-    child.stderr.on('data', (d) => { server.err += d; });
-    server.exited.then(({ code, signal }) => {
-      if (!server.url) reject(new Error(`the server exited (${code ?? signal}) before serving:\n${server.out}${server.err}`));
-    });
-  });
+  return serveStudy(args.cli, args.study, args.db, 0);
 }
 
 // RFC 4180 (docs/study.md: CRLF, quoted fields).
