@@ -309,6 +309,7 @@
     const verdict = el('div', { class: 'verdict ' + (e.locked ? 'locked' : 'not-locked'), role: 'note' });
     const lag = s.lead_lag_ms;
     const lagText = isNum(lag) ? (Math.abs(lag) < 0.5 ? 'on the beat' : Math.abs(lag).toFixed(0) + ' ms ' + (lag < 0 ? 'before' : 'after') + ' the beat') : '—';
+    const signedMs = (x) => (Math.abs(x) < 0.5 ? '0' : (x > 0 ? '+' : '') + x.toFixed(0)) + ' ms';
     let words;
     if (e.locked) {
       words = 'The keyposes are beat-locked: ' + pct(e.observed_share) + ' of the beats have a pause within ±' + fmt(e.window_s, 2) +
@@ -335,8 +336,16 @@
       ticks: [{ at: -0.5, label: '−½ beat' }, { at: -0.25, label: '−¼' }, { at: 0, label: 'beat' }, { at: 0.25, label: '+¼' }, { at: 0.5, label: '+½' }],
     });
     const m = s.beats_per_bar || 1;
+    // Phase 0 is the bar's first beat (as counted, not a downbeat); beat k + 1 of the bar at
+    // k / m, taken into [−½, ½).
     const barTicks = [];
-    for (let k = 0; k <= m; k++) barTicks.push({ at: -0.5 + k / m, label: k === 0 ? 'bar' : 'beat ' + k });
+    for (let k = 0; k < m; k++) {
+      let at = k / m;
+      if (at >= 0.5) at -= 1;
+      const label = 'beat ' + (k + 1);
+      barTicks.push({ at, label });
+      if (at === -0.5) barTicks.push({ at: 0.5, label });
+    }
     const barPlot = phaseHistogram(s.pauses_bar, {
       title: 'Pauses around the bar of ' + m + ' beats',
       unit: (c) => ms(c, isNum(period) ? period * m : NaN),
@@ -352,11 +361,11 @@
       ['Keyposes / beats', fmtInt(e.hits) + ' / ' + fmtInt(e.beats) + ' = ' + pct(e.observed_share), 'chance ' + pct(e.chance_share) + ', p = ' + fmtP(e.p_value)],
       ['Lock to the beat', fmt(s.lock_beat, 2), 'Rayleigh p = ' + fmtP(s.lock_beat_p)],
       ['Lock to the bar', fmt(s.lock_bar, 2) + ' (' + s.beats_per_bar + ' beats)', 'Rayleigh p = ' + fmtP(s.lock_bar_p)],
-      ['Pauses: lead / lag', isNum(lag) ? (lag >= 0 ? '+' : '') + lag.toFixed(0) + ' ms' : '—',
+      ['Pauses: lead / lag', isNum(lag) ? signedMs(lag) : '—',
         'R = ' + fmt(s.pauses_beat && s.pauses_beat.resultant_length, 2) + ', p = ' + fmtP(s.pauses_beat && s.pauses_beat.rayleigh_p)],
       ['Tempo', fmt(r.tempo_bpm, 1) + ' BPM', isNum(r.tempo_music_bpm) && Math.abs(r.tempo_music_bpm - r.tempo_bpm) > 0.05
         ? 'the music alone: ' + fmt(r.tempo_music_bpm, 1) + ' BPM' : 'the music\'s own level'],
-      ['Sync (' + s.mode + ')', s.applied ? 'applied: offset ' + (s.offset_change_ms >= 0 ? '+' : '') + fmt(s.offset_change_ms, 0) + ' ms, drift ' +
+      ['Sync (' + s.mode + ')', s.applied ? 'applied: offset ' + signedMs(s.offset_change_ms) + ', drift ' +
         (s.drift_ppm >= 0 ? '+' : '') + fmt(s.drift_ppm, 0) + ' ppm' : 'not applied', s.decision || ''],
     ];
     if (r.tempo_choice && r.tempo_choice.reason) rows.push(['Beat level', fmtValue(r.tempo_choice.level), r.tempo_choice.reason]);
