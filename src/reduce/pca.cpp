@@ -42,11 +42,18 @@ inline void rotate_y(double c, double s, double& x, double& z) {
   z = nz;
 }
 
+// Each angle moved by a whole number of turns to within π of the finite one before it; a value
+// that is not finite is left as it is and skipped (it would carry NaN into every later angle).
 void unwrap(std::vector<double>& angles) {
-  for (std::size_t i = 1; i < angles.size(); ++i) {
-    double d = angles[i] - angles[i - 1];
-    d -= 2.0 * std::numbers::pi * std::round(d / (2.0 * std::numbers::pi));
-    angles[i] = angles[i - 1] + d;
+  const double* last = nullptr;
+  for (double& a : angles) {
+    if (!std::isfinite(a)) continue;
+    if (last != nullptr) {
+      double d = a - *last;
+      d -= 2.0 * std::numbers::pi * std::round(d / (2.0 * std::numbers::pi));
+      a = *last + d;
+    }
+    last = &a;
   }
 }
 }  // namespace
@@ -70,8 +77,9 @@ PoseSpace parse_pose_space(const std::string& text) {
 namespace {
 // The heading of every frame into h (unwrapped), and, when `turn` is given, cos and sin of its
 // opposite (the rotation that takes the frame's heading off) as the unit vector of the fit
-// itself: no trigonometric call per frame. A frame whose heading is undefined (hips on top of
-// each other; no marker to compare) keeps the one before it (0 for the first).
+// itself: no trigonometric call per frame. A frame whose heading is undefined (a hip point
+// missing, hips on top of each other, no marker to compare) keeps the one before it; frames
+// before the first defined one take that one (0 when no frame has a heading).
 KEYPOSE_HOT_LOOP void heading_frames(const motion::Clip& clip, std::vector<double>& h,
                                      std::vector<double>* turn_cos, std::vector<double>* turn_sin) {
   const std::size_t frames = clip.frames();
@@ -83,8 +91,9 @@ KEYPOSE_HOT_LOOP void heading_frames(const motion::Clip& clip, std::vector<doubl
   }
   if (frames == 0) return;
   // y, x of the heading's opposite direction: h = atan2(−y, x) = −atan2(y, x).
+  std::optional<std::size_t> first_defined;
   auto set = [&](std::size_t f, double x, double y) {
-    if (x == 0.0 && y == 0.0) {
+    if ((x == 0.0 && y == 0.0) || !std::isfinite(x) || !std::isfinite(y)) {
       if (f > 0) {
         h[f] = h[f - 1];
         if (turn_cos != nullptr) {
@@ -94,11 +103,23 @@ KEYPOSE_HOT_LOOP void heading_frames(const motion::Clip& clip, std::vector<doubl
       }
       return;
     }
+    if (!first_defined) first_defined = f;
     h[f] = -std::atan2(y, x);
     if (turn_cos != nullptr) {
       const double r = std::hypot(x, y);
       (*turn_cos)[f] = x / r;
       (*turn_sin)[f] = y / r;
+    }
+  };
+  // The frames before the first defined heading take it.
+  auto fill_leading = [&] {
+    if (!first_defined) return;
+    for (std::size_t f = 0; f < *first_defined; ++f) {
+      h[f] = h[*first_defined];
+      if (turn_cos != nullptr) {
+        (*turn_cos)[f] = (*turn_cos)[*first_defined];
+        (*turn_sin)[f] = (*turn_sin)[*first_defined];
+      }
     }
   };
   if (const auto& pair = clip.heading_pair()) {
@@ -138,6 +159,7 @@ KEYPOSE_HOT_LOOP void heading_frames(const motion::Clip& clip, std::vector<doubl
       set(f, a, b);
     }
   }
+  fill_leading();
   unwrap(h);
 }
 }  // namespace

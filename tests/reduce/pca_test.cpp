@@ -148,6 +148,61 @@ TEST(Headings, KabschFallbackMatchesThePair) {
   }
 }
 
+// A figure turning at 0.2 rad per frame, hips 0 (left) and 1 (right); `blank` frames lose the
+// left hip (no gap filling, so they stay missing).
+motion::Clip turning_with_hip_gap(std::size_t first_blank, std::size_t last_blank) {
+  const std::array<std::array<double, 3>, 4> body = {{{0.1, 1.0, 0.0}, {-0.1, 1.0, 0.0}, {0.0, 1.6, 0.05}, {0.3, 1.2, 0.2}}};
+  auto fn = [&](std::size_t f, std::size_t m) {
+    const double yaw = 0.2 * static_cast<double>(f);
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const auto& p = body[m];
+    return std::array<double, 3>{c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]};
+  };
+  motion::RawMotion raw = make_raw(40, 4, 20.0, fn, {0, 1});
+  raw.heading_pair = std::array<std::size_t, 2>{0, 1};
+  for (std::size_t f = first_blank; f <= last_blank; ++f) {
+    for (std::size_t k = 0; k < 3; ++k) raw.positions[f * 12 + k] = std::nan("");
+  }
+  motion::PrepareOptions keep_gaps;
+  keep_gaps.gap_fill = motion::GapFill::none;
+  return motion::prepare(raw, keep_gaps);
+}
+
+// Issue 23, item 1: a frame without its hip point had the heading −atan2(NaN, NaN), which unwrap
+// carried into every later frame, and to_world made every later reconstruction NaN.
+TEST(Headings, AFrameWithoutItsHipKeepsTheHeadingBeforeIt) {
+  const auto clip = turning_with_hip_gap(20, 29);
+  const auto h = headings(clip);
+  for (std::size_t f = 0; f < 40; ++f) {
+    const double expected = 0.2 * static_cast<double>(f < 20 || f > 29 ? f : 19);
+    EXPECT_NEAR(h[f], expected, 1e-9) << "frame " << f;
+  }
+  // The reconstructions of every valid frame are finite, before and after the gap.
+  Options o;
+  o.keep_reconstructions = true;
+  o.dim = 2;
+  const Result r = reduce(clip, {2, 9, 15, 33, 38}, o);
+  ASSERT_TRUE(r.keypose && r.uniform);
+  const auto poses = pose_frames(clip, PoseSpace::heading);
+  for (std::size_t f = 0; f < 40; ++f) {
+    EXPECT_TRUE(std::isfinite(poses.heading_rad[f])) << "frame " << f;
+    if (!clip.valid(f)) continue;
+    for (std::size_t k = 0; k < 12; ++k) {
+      ASSERT_TRUE(std::isfinite(r.keypose->reconstruction_m[f * 12 + k])) << "frame " << f;
+      ASSERT_TRUE(std::isfinite(r.uniform->reconstruction_m[f * 12 + k])) << "frame " << f;
+    }
+  }
+}
+
+// Frames before the first one with a heading take that first heading (none is before them).
+TEST(Headings, LeadingFramesWithoutTheirHipTakeTheFirstHeading) {
+  const auto clip = turning_with_hip_gap(0, 1);
+  const auto h = headings(clip);
+  EXPECT_NEAR(h[0], 0.4, 1e-9);
+  EXPECT_NEAR(h[1], 0.4, 1e-9);
+  for (std::size_t f = 2; f < 40; ++f) EXPECT_NEAR(h[f], 0.2 * static_cast<double>(f), 1e-9) << "frame " << f;
+}
+
 TEST(UniformFrames, EvenlySpacedOverValidFrames) {
   motion::RawMotion raw = make_raw(11, 1, 10.0, [](std::size_t f, std::size_t) {
     return std::array<double, 3>{static_cast<double>(f), 0, 0};
