@@ -339,9 +339,10 @@ std::size_t require_point(const RawMotion& raw, const std::vector<std::string>& 
   throw OptionError(what);
 }
 
-// Chooses the file axis to rotate onto +y. Returns it and whether it was detected.
+// Chooses the file axis to rotate onto +y. Returns it and whether it was detected. `positions`
+// are in the raw motion's unit times `metres_per_unit` metres.
 std::pair<UpAxis, bool> choose_up_axis(const RawMotion& raw, const std::vector<double>& positions,
-                                       const PrepareOptions& options,
+                                       double metres_per_unit, const PrepareOptions& options,
                                        std::vector<std::string>& warnings) {
   if (options.up_axis) return {*options.up_axis, false};
   const UpAxis file = raw.up_axis;
@@ -381,14 +382,36 @@ std::pair<UpAxis, bool> choose_up_axis(const RawMotion& raw, const std::vector<d
     }
   }
 
+  // An axis the file states is overridden only by a whole body: a long axis at least as long as
+  // a standing person is tall. A lower body, an upper body or the hands alone are shorter than
+  // that, and their ends say nothing sure about the floor (a foot's virtual points jitter more
+  // than the pelvis; a hand is not a foot).
+  const double long_extent_m =
+      ev.long_axis ? ev.median_extent[*ev.long_axis] * metres_per_unit : 0.0;
+  const bool whole_body = long_extent_m >= detail::kUpAxisWholeBodyHeight_m;
+  const std::string not_a_body =
+      "the points span " + format_number(long_extent_m, 2) + " m along it, less than a whole body's " +
+      format_number(detail::kUpAxisWholeBodyHeight_m) + " m";
   if (ev.up) {
     if (*ev.up != file) {
+      if (raw.up_axis_stated && !whole_body) {
+        warnings.push_back("up axis: " + file_says + "; the data suggests " + to_string(*ev.up) +
+                           " up (" + evidence + "), but " + not_a_body + ": using " +
+                           to_string(file) + " (set the up axis to override)");
+        return {file, false};
+      }
       warnings.push_back("up axis: " + file_says + ", but the data shows " + to_string(*ev.up) +
                          " up (" + evidence + "): using " + to_string(*ev.up) +
                          " (set the up axis to override)");
       return {*ev.up, true};
     }
     return {file, !raw.up_axis_stated};
+  }
+  if (ev.long_axis && *ev.long_axis != detail::axis_index(file) && raw.up_axis_stated) {
+    // A long axis without a sign never overrides what the file states.
+    warnings.push_back("up axis: " + file_says + "; " + evidence + ", but " + no_sign + ": using " +
+                       to_string(file) + " (set the up axis to override)");
+    return {file, false};
   }
   if (ev.long_axis && *ev.long_axis != detail::axis_index(file)) {
     const UpAxis guess = detail::make_up_axis(*ev.long_axis, true);
@@ -493,7 +516,7 @@ UpAxis choose_up_axis(const RawMotion& raw, std::optional<UpAxis> option,
                       std::vector<std::string>& warnings) {
   PrepareOptions options;
   options.up_axis = option;
-  return choose_up_axis(raw, raw.positions, options, warnings).first;
+  return choose_up_axis(raw, raw.positions, metres_per(raw.unit), options, warnings).first;
 }
 
 void turn_to_y_up(RawMotion& raw, UpAxis up) noexcept {
@@ -568,7 +591,7 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
              : "longer than " + format_number(options.max_gap_s) + " s or at an end of the take"));
   }
 
-  const auto [up, detected] = choose_up_axis(raw, pos, options, raw.warnings);
+  const auto [up, detected] = choose_up_axis(raw, pos, 1.0, options, raw.warnings);
   clip.up_axis_ = up;
   clip.up_axis_detected_ = detected;
   detail::rotate_to_y_up(pos, up);

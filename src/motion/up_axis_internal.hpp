@@ -18,6 +18,11 @@ inline constexpr std::size_t kUpAxisMinPoints = 8;
 inline constexpr double kUpAxisLongMargin = 1.3;
 /// The floor end is the one whose per-frame extreme moves at most 1 / this of the other's.
 inline constexpr double kUpAxisFloorMargin = 1.5;
+/// An up axis the file states is overridden only when the data's long axis is at least this long
+/// (median over frames, metres): a whole standing body. The shared whole-body captures span
+/// 1.30 m (c7 to heel, no head) to 1.85 m; lower bodies (pelvis to toes) 0.9–1.15 m, upper bodies
+/// 0.75–0.95 m, hands alone less.
+inline constexpr double kUpAxisWholeBodyHeight_m = 1.2;
 
 struct UpAxisEvidence {
   std::size_t frames_used = 0;               ///< frames that see ≥ kUpAxisMinPoints points

@@ -3,14 +3,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "keypose/error.hpp"
+#include "keypose/io/c3d.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/trc.hpp"
 #include "keypose/motion/clip.hpp"
@@ -421,6 +424,131 @@ TEST(PrepareUpAxis, HeadAndFeetByNameDecideWhenTheFloorCannot) {
   const Clip stated = prepare(figure_in(UpAxis::z, UpAxis::z, true, kGenericNames, true));
   EXPECT_EQ(stated.up_axis(), UpAxis::z);
   EXPECT_FALSE(stated.up_axis_detected());
+}
+
+// Issue 23, item 2: a marker set that is not a whole body does not override the axis its file
+// states. The figure's lower body (hips to toes, 0.95 m) and four virtual points a model puts at
+// the feet, jittering by a centimetre: the low end moves more than the hips, a floor at the top.
+RawMotion lower_body_with_jitter(UpAxis file_up, UpAxis stated, bool stated_flag) {
+  RawMotion raw = figure_in(file_up, stated, stated_flag);
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> jitter(0.0, 0.01);
+  RawMotion out = raw;
+  out.names.clear();
+  out.positions.clear();
+  for (std::size_t j = 8; j < kFigurePoints; ++j) out.names.push_back(raw.names[j]);
+  for (std::size_t k = 0; k < 4; ++k) out.names.push_back("v" + std::to_string(k));
+  for (std::size_t f = 0; f < kFigureFrames; ++f) {
+    const double* p = raw.positions.data() + f * kFigurePoints * 3;
+    out.positions.insert(out.positions.end(), p + 8 * 3, p + kFigurePoints * 3);
+    for (std::size_t k = 0; k < 4; ++k) {
+      auto q = figure(f, 12 + k, false);  // ankles and toes
+      q[1] -= 0.03;
+      for (double& c : q) c += jitter(rng);
+      const auto t = to_file(q, file_up);
+      out.positions.insert(out.positions.end(), t.begin(), t.end());
+    }
+  }
+  return out;
+}
+
+TEST(PrepareUpAxis, AStatedAxisStandsAgainstALowerBody) {
+  const RawMotion raw = lower_body_with_jitter(UpAxis::z, UpAxis::z, true);
+  const auto ev = detail::detect_up_axis(raw.positions, raw.frames, raw.names.size());
+  ASSERT_TRUE(ev.up.has_value());
+  EXPECT_EQ(*ev.up, UpAxis::minus_z) << "the floor test alone is fooled";
+  const Clip clip = prepare(raw);
+  EXPECT_EQ(clip.up_axis(), UpAxis::z);
+  EXPECT_FALSE(clip.up_axis_detected());
+  EXPECT_TRUE(any_warning(clip, "less than a whole body's 1.2 m: using z"));
+  std::vector<std::string> warnings;
+  EXPECT_EQ(choose_up_axis(raw, std::nullopt, warnings), UpAxis::z) << "convert --y-up decides alike";
+  // A whole body still overrides a wrong statement (AWrongStatedAxisIsOverriddenWithAWarning).
+}
+
+// The shared captures cut down to marker sets without a head. Each file's stated axis must stand:
+// none of these sets is evidence against it.
+RawMotion keep_points(const RawMotion& raw, const std::vector<std::string>& names) {
+  RawMotion out = raw;
+  out.names.clear();
+  out.positions.clear();
+  std::vector<std::size_t> idx;
+  for (const auto& n : names) {
+    const auto it = std::find(raw.names.begin(), raw.names.end(), n);
+    EXPECT_NE(it, raw.names.end()) << n;
+    if (it == raw.names.end()) continue;
+    idx.push_back(static_cast<std::size_t>(it - raw.names.begin()));
+    out.names.push_back(n);
+  }
+  const std::size_t points = raw.names.size();
+  for (std::size_t f = 0; f < raw.frames; ++f) {
+    for (std::size_t i : idx) {
+      const double* p = raw.positions.data() + (f * points + i) * 3;
+      out.positions.insert(out.positions.end(), p, p + 3);
+    }
+  }
+  return out;
+}
+
+TEST(PrepareShared, MarkerSetsWithoutAHeadKeepTheStatedUpAxis) {
+  KEYPOSE_REQUIRE_SHARED(c3d, "motion/c3d");
+  const auto read = [&](const char* f) { return io::read_c3d((c3d / f).string()); };
+  struct Case {
+    const char* what;
+    RawMotion raw;
+    UpAxis stated;
+  };
+  std::vector<Case> cases;
+  // Plug-in Gait lower body, z up and saying so: pelvis, knees, ankles, heels and the model's foot
+  // points (pyCGM2), which jitter near the floor. Before issue 23 it came out −z up.
+  const RawMotion gait = read("c3dorg_s00_vicon_pyCGM2_Walking01.c3d");
+  cases.push_back({"lower body (pyCGM2)",
+                   keep_points(gait, {"LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK",
+                                      "LHEE", "RHEE", "LFOOT_CGM_2.4O", "LFOOT_CGM_2.4L", "LFOOT_CGM_2.4P",
+                                      "RFOOT_CGM_2.4O", "RFOOT_CGM_2.4L", "RFOOT_CGM_2.4P"}),
+                   UpAxis::z});
+  // Xsens, z up and saying so: the upper body and the hands alone.
+  const RawMotion xsens = read("c3dorg_s34_xsens_Basketball.c3d");
+  std::vector<std::string> upper, hands;
+  for (const auto& n : xsens.names) {
+    static const char* kLower[] = {"Hip", "ASI", "CSI", "Ischial", "Sacrum", "L5", "L3", "Trochanter", "Knee",
+                                   "Malleolus", "Tibial", "Heel", "Metatarsal", "Pivot", "Toe"};
+    if (std::none_of(std::begin(kLower), std::end(kLower), [&](const char* k) { return n.find(k) != std::string::npos; })) {
+      upper.push_back(n);
+    }
+    if (n.find("Hand") != std::string::npos || n.find("Pinky") != std::string::npos ||
+        n.find("Styloid") != std::string::npos) {
+      hands.push_back(n);
+    }
+  }
+  cases.push_back({"upper body (Xsens)", keep_points(xsens, upper), UpAxis::z});
+  cases.push_back({"hands (Xsens)", keep_points(xsens, hands), UpAxis::z});
+  // ART says y; its whole body is z up (c3dorg_s37 in docs/formats.md). Its upper body and its
+  // hands and forearms have a long axis x but no floor: before issue 23 they came out x up, a
+  // guessed sign against the file.
+  const RawMotion art = read("c3dorg_s37_ART-Human_real.c3d");
+  std::vector<std::string> art_upper, art_hands;
+  for (const auto& n : art.names) {
+    const bool lower = n.starts_with("PELV") || n.starts_with("LLSP") || n.find("ULE") != std::string::npos ||
+                       n.find("LLE") != std::string::npos || n.find("FOO") != std::string::npos;
+    if (!lower) art_upper.push_back(n);
+    if (n.find("HAN") != std::string::npos || n.find("LAR") != std::string::npos) art_hands.push_back(n);
+  }
+  cases.push_back({"upper body (ART)", keep_points(art, art_upper), UpAxis::y});
+  cases.push_back({"hands and forearms (ART)", keep_points(art, art_hands), UpAxis::y});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    ASSERT_GE(c.raw.names.size(), detail::kUpAxisMinPoints) << "enough points for the detection to look";
+    ASSERT_TRUE(c.raw.up_axis_stated);
+    ASSERT_EQ(c.raw.up_axis, c.stated);
+    const Clip clip = prepare(c.raw);
+    EXPECT_EQ(clip.up_axis(), c.stated);
+    EXPECT_FALSE(clip.up_axis_detected());
+    std::vector<std::string> warnings;
+    EXPECT_EQ(choose_up_axis(c.raw, std::nullopt, warnings), c.stated) << "convert --y-up";
+  }
+  // The whole ART body still overrides its file (overwhelming: 1.49 m long, a clear floor).
+  EXPECT_EQ(prepare(art).up_axis(), UpAxis::z);
 }
 
 // Real captures: OpenSim and Pose2Sim TRC (y up by convention, not stated) and a dance folder

@@ -224,8 +224,9 @@ class Clip {
 Clip prepare(RawMotion raw, const PrepareOptions& options = {});
 
 /// The file axis that points up, as prepare() chooses it: `option` when given, else the file's
-/// unless it states none or the data contradicts it (then the detected one). Warnings (an
-/// override, a guessed sign) are appended to `warnings`.
+/// unless it states none (then the detected one) or a whole body contradicts it (a long axis of
+/// ≥ 1.2 m with a clear sign; docs/formats.md, "Up axis from the data"). Warnings (an override, a
+/// guessed sign, a contradiction too weak to act on) are appended to `warnings`.
 UpAxis choose_up_axis(const RawMotion& raw, std::optional<UpAxis> option,
                       std::vector<std::string>& warnings);
 
