@@ -956,22 +956,40 @@ class Reader {
     raw_.names = std::move(kept_labels);
   }
 
-  // "vskvsk:LFHD" → "LFHD" when one subject's prefix is on the labels (SUBJECTS:LABEL_PREFIXES,
-  // else a common "name:" prefix). With several subjects the prefixes stay: they tell them apart.
+  // "*12": how Vicon names a trajectory it did not label (no subject's).
+  static bool unlabelled(const std::string& l) {
+    return l.size() > 1 && l[0] == '*' &&
+           std::all_of(l.begin() + 1, l.end(), [](char c) { return c >= '0' && c <= '9'; });
+  }
+
+  // "vskvsk:LFHD" → "LFHD" when one subject's prefix is on the labels: the prefix
+  // SUBJECTS:LABEL_PREFIXES names (on the labels that carry it), else a "name:" prefix that every
+  // label carries but Vicon's unlabelled "*N" (two labels at least: one label alone is no evidence of a subject). Never when
+  // SUBJECTS:USES_PREFIXES is 0 (write_c3d says so), nor when stripping would make two labels
+  // equal. With several subjects the prefixes stay: they tell them apart.
   void strip_subject_prefix(std::vector<std::string>& labels) {
+    if (const auto uses = number(bytes_, param("SUBJECTS", "USES_PREFIXES")); uses && *uses == 0) return;
     std::vector<std::string> prefixes;
     for (auto& s : strings(bytes_, param("SUBJECTS", "LABEL_PREFIXES"))) {
       if (!s.empty()) prefixes.push_back(s);
     }
-    if (prefixes.empty()) {
+    bool stated = !prefixes.empty();
+    if (!stated) {
       std::set<std::string> found;
+      std::size_t named = 0, prefixed = 0;
       for (const auto& l : labels) {
+        if (l.empty() || unlabelled(l)) continue;  // "*12": Vicon's unlabelled, no subject's
+        ++named;
         const auto colon = l.find(':');
-        if (colon != std::string::npos && colon > 0) found.insert(l.substr(0, colon + 1));
+        if (colon != std::string::npos && colon > 0 && colon + 1 < l.size()) {
+          found.insert(l.substr(0, colon + 1));
+          ++prefixed;
+        }
       }
+      // Only when every label has one: "LFHD:x" beside plain "a", "b" is a name, not a subject.
+      if (prefixed < 2 || prefixed != named) return;
       prefixes.assign(found.begin(), found.end());
     }
-    if (prefixes.empty()) return;
     if (prefixes.size() > 1) {
       std::string list;
       for (const auto& p : prefixes) list += (list.empty() ? "" : ", ") + p;
@@ -979,19 +997,25 @@ class Reader {
       return;
     }
     const std::string& prefix = prefixes.front();
+    std::vector<std::string> out = labels;
     std::size_t stripped = 0;
     std::string example;
-    for (auto& l : labels) {
-      if (l.size() >= prefix.size() && l.compare(0, prefix.size(), prefix) == 0) {
+    for (auto& l : out) {
+      if (l.size() > prefix.size() && l.compare(0, prefix.size(), prefix) == 0) {
         if (example.empty()) example = l;
         l = clean_text(std::string_view(l).substr(prefix.size()));
         ++stripped;
       }
     }
-    if (stripped > 0) {
-      fact("label_prefix_stripped",
-           prefix + " (from " + num(stripped) + " labels, e.g. " + example + ")");
+    if (stripped == 0) return;
+    const std::set<std::string> before(labels.begin(), labels.end()), after(out.begin(), out.end());
+    if (after.size() < before.size()) {  // "Bob:LFHD" and "LFHD" would merge
+      warn("subject prefix " + prefix + " kept: without it two different labels would be one");
+      return;
     }
+    labels = std::move(out);
+    fact("label_prefix_stripped", prefix + " (from " + num(stripped) + " labels, e.g. " + example +
+                                      (stated ? ", SUBJECTS:LABEL_PREFIXES" : "") + ")");
   }
 
   void decode_points() {
@@ -1371,6 +1395,10 @@ void write_c3d(const std::string& path, const motion::RawMotion& m) {
     };
     r.push_back(param_record(kTrial, "ACTUAL_START_FIELD", 2, {2}, words(first)));
     r.push_back(param_record(kTrial, "ACTUAL_END_FIELD", 2, {2}, words(last)));
+    // The names are written as they are: no subject prefix to strip on reading ("Bob:LFHD" stays).
+    constexpr int kSubjects = 4;
+    r.push_back(group_record(kSubjects, "SUBJECTS", "Subjects"));
+    r.push_back(param_record(kSubjects, "USES_PREFIXES", 2, {}, int16_values({0})));
     return parameter_section(r, path);
   };
   std::string params = build(0);

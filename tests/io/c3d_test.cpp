@@ -616,6 +616,21 @@ TEST(C3dRoundTrip, WriteReplacesAtomicallyAndRefusesInconsistentMotion) {
 // --- Labels
 // ---------------------------------------------------------------------------------------
 
+// Sets the int16 value of the writer's SUBJECTS:USES_PREFIXES in the file at `path` (1: a file of
+// a subject whose labels carry its prefix, as Vicon writes them). The record: name, then the
+// offset to the next record (2 bytes), the type (1), the number of dimensions (1, here 0), the
+// value (2, little-endian).
+void set_uses_prefixes(const fs::path& path, int value) {
+  std::string bytes = read_bytes(path);
+  const auto at = bytes.find("USES_PREFIXES");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t v = at + 13 + 2 + 1 + 1;
+  ASSERT_EQ(static_cast<unsigned char>(bytes[v - 1]), 0u) << "no dimensions";
+  bytes[v] = static_cast<char>(value & 0xFF);
+  bytes[v + 1] = static_cast<char>((value >> 8) & 0xFF);
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
 TEST(C3dLabels, DuplicatesEmptiesAndSubjectPrefixes) {
   TempDir tmp;
   const fs::path out = tmp / "labels.c3d";
@@ -627,17 +642,60 @@ TEST(C3dLabels, DuplicatesEmptiesAndSubjectPrefixes) {
   EXPECT_TRUE(any_warning(r, "duplicate label"));
   EXPECT_TRUE(any_warning(r, "empty labels"));
 
+  // A file of one subject as Vicon writes it (SUBJECTS:USES_PREFIXES 1, no LABEL_PREFIXES): the
+  // prefix goes, Vicon's unlabelled "*5" has none.
   m.names = {"Sub:LFHD", "Sub:RFHD", "Sub:C7", "*5", "Sub:RFHD"};
   write_c3d(out.string(), m);
+  set_uses_prefixes(out, 1);
   r = read_c3d(out.string());
   EXPECT_EQ(r.names, (std::vector<std::string>{"LFHD", "RFHD", "C7", "*5", "RFHD_2"}));
   EXPECT_THAT(fact(r, "label_prefix_stripped"), HasSubstr("Sub:"));
 
   m.names = {"Ann:LFHD", "Bob:LFHD", "Ann:C7", "Bob:C7", "Ann:T10"};
   write_c3d(out.string(), m);
+  set_uses_prefixes(out, 1);
   r = read_c3d(out.string());
   EXPECT_EQ(r.names, m.names) << "two subjects keep their prefixes";
   EXPECT_TRUE(any_warning(r, "several subjects"));
+}
+
+// Issue 23, item 3: names holding ':' were renamed on reading back ("LFHD:x" → "x"; "Bob:LFHD",
+// "LFHD" → "LFHD", "LFHD_2"), with no warning.
+TEST(C3dLabels, AWrittenFileReadsBackWithTheSameNames) {
+  TempDir tmp;
+  const fs::path out = tmp / "colons.c3d";
+  for (const std::vector<std::string>& names :
+       {std::vector<std::string>{"LFHD:x", "a", "b", "c"}, std::vector<std::string>{"Bob:LFHD", "LFHD"},
+        std::vector<std::string>{"Bob:A", "Bob:B", "Bob:C"}, std::vector<std::string>{"Bob:A"},
+        std::vector<std::string>{"a:b:c", "a:b:d"}}) {
+    RawMotion m = synthetic(4, names.size(), 100.0);
+    m.names = names;
+    write_c3d(out.string(), m);
+    const RawMotion r = read_c3d(out.string());
+    EXPECT_EQ(r.names, names);
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+    EXPECT_EQ(fact(r, "label_prefix_stripped"), "") << "no prefix stripped";
+  }
+}
+
+// Without the writer's SUBJECTS:USES_PREFIXES 0 (a file from elsewhere): a prefix is a subject's
+// only when every label carries it, and never when one label alone does or when stripping merges
+// two labels.
+TEST(C3dLabels, APrefixIsStrippedOnlyWhenEveryLabelCarriesIt) {
+  TempDir tmp;
+  const fs::path out = tmp / "prefixes.c3d";
+  const auto read_back = [&](const std::vector<std::string>& names) {
+    RawMotion m = synthetic(4, names.size(), 100.0);
+    m.names = names;
+    write_c3d(out.string(), m);
+    set_uses_prefixes(out, 1);
+    return read_c3d(out.string());
+  };
+  EXPECT_EQ(read_back({"LFHD:x", "a", "b", "c"}).names, (std::vector<std::string>{"LFHD:x", "a", "b", "c"}));
+  EXPECT_EQ(read_back({"Bob:LFHD", "LFHD"}).names, (std::vector<std::string>{"Bob:LFHD", "LFHD"}));
+  EXPECT_EQ(read_back({"Bob:LFHD"}).names, (std::vector<std::string>{"Bob:LFHD"})) << "one label alone";
+  EXPECT_EQ(read_back({"Bob:LFHD", "Bob:RFHD", "", "*12"}).names,
+            (std::vector<std::string>{"LFHD", "RFHD", "P3", "*12"}));
 }
 
 // --- Malformed files -----------------------------------------------------------------------------
