@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 #include <sndfile.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
+#include <iterator>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -191,6 +195,171 @@ TEST(DecodeTest, Mp3DecodesWhenLibsndfileCanEncodeOne) {
   EXPECT_NEAR(y.duration_s(), 1.0, 0.1);  // MP3 pads to whole frames of 1152 samples
   EXPECT_NEAR(test::zero_crossing_frequency_hz(y.samples, y.rate_hz), 440.0,
               kRelativeTolerance * 440.0);
+}
+
+// --- MP3 delay (issue 23, item 4) ------------------------------------------------------------
+
+// Clicks (a 2 ms half-sine burst) every half second from 0.5 s: where each lands, at the native
+// rate, is where its energy peaks.
+constexpr std::size_t kClicks = 6;
+std::vector<float> click_track(int rate_hz) {
+  std::vector<float> x(static_cast<std::size_t>(rate_hz) * 4, 0.0f);
+  const auto width = static_cast<std::size_t>(0.002 * rate_hz);
+  for (std::size_t k = 0; k < kClicks; ++k) {
+    const auto at = static_cast<std::size_t>((0.5 + 0.5 * static_cast<double>(k)) * rate_hz);
+    for (std::size_t i = 0; i < width; ++i) {
+      x[at + i] = static_cast<float>(0.8 * std::sin(std::numbers::pi * static_cast<double>(i) / static_cast<double>(width)));
+    }
+  }
+  return x;
+}
+
+// The sample of the largest |x| within ±0.1 s of each click's place.
+std::vector<double> click_peaks_s(const Signal& y) {
+  std::vector<double> out;
+  for (std::size_t k = 0; k < kClicks; ++k) {
+    const double at = 0.5 + 0.5 * static_cast<double>(k);
+    const auto lo = static_cast<std::size_t>((at - 0.1) * y.rate_hz);
+    const auto hi = std::min(y.samples.size(), static_cast<std::size_t>((at + 0.1) * y.rate_hz));
+    std::size_t best = lo;
+    for (std::size_t i = lo; i < hi; ++i) {
+      if (std::abs(y.samples[i]) > std::abs(y.samples[best])) best = i;
+    }
+    out.push_back(static_cast<double>(best) / y.rate_hz);
+  }
+  return out;
+}
+
+/// The peak of a coded click moves by a few samples with the codec's smoothing; 0.5 ms is a
+/// fiftieth of the 25 ms the missing compensation cost, and ten times the shift seen.
+constexpr double kClickTolerance_s = 0.0005;
+
+std::string bytes_of(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The length of the MPEG-1/2 Layer III frame whose header is at `at` (ISO 11172-3, 13818-3).
+std::size_t layer3_frame_bytes(const std::string& b, std::size_t at) {
+  const auto u = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(b[at + i])); };
+  const bool mpeg1 = ((u(1) >> 3) & 3) == 3;
+  static constexpr int kKbps1[16] = {0, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 0};
+  static constexpr int kKbps2[16] = {0, 8, 16, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 144, 160, 0};
+  static constexpr int kRate[3] = {44100, 48000, 32000};
+  const int version = (u(1) >> 3) & 3;  // 3 MPEG-1, 2 MPEG-2, 0 MPEG-2.5
+  const int rate = kRate[(u(2) >> 2) & 3] / (version == 3 ? 1 : version == 2 ? 2 : 4);
+  const int kbps = (mpeg1 ? kKbps1 : kKbps2)[(u(2) >> 4) & 15];
+  return static_cast<std::size_t>((mpeg1 ? 144 : 72) * kbps * 1000 / rate + static_cast<int>((u(2) >> 1) & 1));
+}
+
+int layer3_kbps(const std::string& b, std::size_t at) {
+  const auto u = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(b[at + i])); };
+  static constexpr int kKbps1[16] = {0, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 0};
+  static constexpr int kKbps2[16] = {0, 8, 16, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 144, 160, 0};
+  return (((u(1) >> 3) & 3) == 3 ? kKbps1 : kKbps2)[(u(2) >> 4) & 15];
+}
+
+// libsndfile (LAME) writes an Info frame first, which states the delay; the same file without it is
+// an MP3 with no header, as many encoders and ffmpeg's -write_xing 0 write them.
+TEST(DecodeMp3Delay, WithOrWithoutTheInfoHeaderTheClicksLandOnTheirTime) {
+  TempDir dir;
+  for (const int rate : {44100, 22050}) {
+    SCOPED_TRACE(rate);
+    const auto wav = dir / "clicks.wav";
+    test::write_sound(wav, click_track(rate), 1, rate, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+    const auto coded = encode_mp3(wav.string());
+    if (!coded) GTEST_SKIP() << "this libsndfile cannot write MP3: the delay test needs it";
+    const auto with_info = dir / "with_info.mp3";
+    std::ofstream(with_info, std::ios::binary) << *coded;
+    const std::size_t side = rate == 44100 ? 17 : 9;  // mono side information
+    ASSERT_EQ(coded->substr(4 + side, 4), "Info") << "libsndfile's LAME writes an Info frame first";
+    const std::size_t first = layer3_frame_bytes(*coded, 0);
+    const auto without = dir / "without_info.mp3";
+    std::ofstream(without, std::ios::binary) << coded->substr(first);
+    ASSERT_NE(bytes_of(without).substr(4 + side, 4), "Info");
+
+    const Signal reference = read_mono(wav.string());
+    const auto expected = click_peaks_s(reference);
+    EXPECT_EQ(probe(with_info.string()).delay_frames_dropped, 0u);
+    EXPECT_EQ(probe(without.string()).delay_frames_dropped, kMp3StandardDelayFrames);
+    for (const auto& file : {with_info, without}) {
+      SCOPED_TRACE(file.filename().string());
+      const auto got = click_peaks_s(read_mono(file.string()));
+      for (std::size_t k = 0; k < kClicks; ++k) EXPECT_NEAR(got[k], expected[k], kClickTolerance_s) << "click " << k;
+    }
+    // Streaming at another rate (the resampler after the dropped delay) agrees.
+    const auto resampled = click_peaks_s(read_mono(without.string(), 16000.0));
+    for (std::size_t k = 0; k < kClicks; ++k) EXPECT_NEAR(resampled[k], expected[k], 2 * kClickTolerance_s) << k;
+  }
+}
+
+// A WAV named .mp3 is a WAV (libsndfile reads its RIFF header, whatever the name): not refused as
+// "not an MP3", no delay dropped.
+TEST(DecodeMp3Delay, AWavNamedMp3IsReadAsAWav) {
+  TempDir dir;
+  const auto path = dir / "song.mp3";
+  test::write_sound(path, click_track(22050), 1, 22050, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const FileInfo info = probe(path.string());
+  EXPECT_NE(info.format.find("WAV"), std::string::npos) << info.format;
+  EXPECT_EQ(info.delay_frames_dropped, 0u);
+  EXPECT_EQ(read_mono(path.string()).samples.size(), 4u * 22050);
+}
+
+// As the issue made it: ffmpeg with -write_xing 0 (LAME inside, no Xing/Info frame). Skipped
+// visibly where ffmpeg is not installed (scripts/install-deps installs it).
+TEST(DecodeMp3Delay, AnFfmpegMp3WithoutAXingHeader) {
+  if (std::system("ffmpeg -version > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "ffmpeg not found: the hermetic test above covers the same file layout";
+  }
+  TempDir dir;
+  const auto wav = dir / "clicks.wav";
+  test::write_sound(wav, click_track(44100), 1, 44100, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+  const auto mp3 = dir / "noxing.mp3";
+  const std::string cmd = "ffmpeg -loglevel error -y -i '" + wav.string() + "' -c:a libmp3lame -b:a 128k -write_xing 0 '" +
+                          mp3.string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_EQ(probe(mp3.string()).delay_frames_dropped, kMp3StandardDelayFrames);
+  const auto expected = click_peaks_s(read_mono(wav.string()));
+  const auto got = click_peaks_s(read_mono(mp3.string()));
+  for (std::size_t k = 0; k < kClicks; ++k) EXPECT_NEAR(got[k], expected[k], kClickTolerance_s) << "click " << k;
+}
+
+// Issue 23, item 17: report.md said "160 kbit/s MP3"; a 22-kHz mono clip gets 80 kbit/s.
+TEST(EncodeMp3, KeepsTheBitratesDocsReportMdStates) {
+  TempDir dir;
+  // The page's words with its comment marks and line breaks folded into single spaces.
+  std::string page = bytes_of(std::filesystem::path(KEYPOSE_SOURCE_DIR) / "docs" / "report.md");
+  for (std::size_t at = page.find("//"); at != std::string::npos; at = page.find("//", at)) page.replace(at, 2, " ");
+  std::string doc;
+  for (const char ch : page) {
+    const bool blank = ch == ' ' || ch == '\n';
+    if (!blank) {
+      doc += ch;
+    } else if (!doc.empty() && doc.back() != ' ') {
+      doc += ' ';
+    }
+  }
+  const struct {
+    int rate;
+    int channels;
+    int kbps;
+    const char* documented;
+  } cases[] = {{44100, 2, 160, "160 kbit/s for 32-48 kHz"}, {48000, 1, 160, "160 kbit/s for 32-48 kHz"},
+               {22050, 1, 80, "80 kbit/s for 16-24 kHz"},
+               {11025, 1, 32, "32 kbit/s for 8-12 kHz"}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(std::to_string(c.rate) + " Hz, " + std::to_string(c.channels) + " channels");
+    const auto wav = dir / "song.wav";
+    const std::vector<float> x = test::sine(440.0, 1.0, c.rate);
+    std::vector<float> interleaved;
+    for (float v : x) interleaved.insert(interleaved.end(), static_cast<std::size_t>(c.channels), v);
+    test::write_sound(wav, interleaved, c.channels, c.rate, SF_FORMAT_WAV | SF_FORMAT_PCM_16);
+    const auto coded = encode_mp3(wav.string());
+    if (!coded) GTEST_SKIP() << "this libsndfile cannot write MP3";
+    const std::size_t second = layer3_frame_bytes(*coded, 0);  // after the Info frame
+    EXPECT_EQ(layer3_kbps(*coded, second), c.kbps);
+    EXPECT_NE(doc.find(c.documented), std::string::npos) << "docs/report.md does not say " << c.documented;
+  }
 }
 
 TEST(DecodeTest, ProbeReportsTheStoredFacts) {
