@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
   const double positions_bytes = static_cast<double>(clip.positions_m().size()) * sizeof(double);
 
   std::vector<double> beats;
-  for (double b = 0.0; b <= clip.duration_s(); b += 0.5) beats.push_back(b);
+  for (double b = 0.0; b <= clip.last_frame_s(); b += 0.5) beats.push_back(b);
 
   const double cpu0 = thread_cpu_s();
   t0 = std::chrono::steady_clock::now();

@@ -37,7 +37,7 @@ const Clip& capture() {
 
 std::vector<double> beat_grid(const Clip& clip) {
   std::vector<double> beats;
-  for (double b = 0.0; b <= clip.duration_s(); b += 0.5) beats.push_back(b);
+  for (double b = 0.0; b <= clip.last_frame_s(); b += 0.5) beats.push_back(b);
   return beats;
 }
 

@@ -87,7 +87,11 @@ class Motion:
     @property
     def valid_frames(self) -> int: ...
     @property
-    def duration_s(self) -> float: ...
+    def duration_s(self) -> float:
+        """Length of the take, frames / rate_hz, s."""
+    @property
+    def last_frame_s(self) -> float:
+        """Time of the last frame, (frames - 1) / rate_hz, s."""
     @property
     def source(self) -> str: ...
     @property

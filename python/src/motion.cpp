@@ -199,7 +199,10 @@ void bind_motion(py::module_& m) {
           },
           "body centre of each frame (mean of centre_markers), frames x 3, metres")
       .def_property_readonly("valid_frames", [](const Motion& mo) { return mo.clip->valid_frames(); })
-      .def_property_readonly("duration_s", [](const Motion& mo) { return mo.clip->duration_s(); }, "s")
+      .def_property_readonly("duration_s", [](const Motion& mo) { return mo.clip->duration_s(); },
+                             "length of the take, frames / rate_hz, s")
+      .def_property_readonly("last_frame_s", [](const Motion& mo) { return mo.clip->last_frame_s(); },
+                             "time of the last frame, (frames - 1) / rate_hz, s")
       .def_property_readonly("source", [](const Motion& mo) { return mo.clip->source(); })
       .def_property_readonly("format", [](const Motion& mo) { return mo.clip->format(); })
       .def_property_readonly("source_unit", [](const Motion& mo) { return motion::to_string(mo.clip->source_unit()); },

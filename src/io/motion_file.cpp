@@ -183,9 +183,10 @@ std::string describe_json(const motion::RawMotion& m) {
   };
   std::size_t reader_frozen = 0;
   for (auto f : m.reader_frozen) reader_frozen += f != 0 ? 1 : 0;
-  const double duration = m.frames > 0 && m.rate_hz > 0.0
-                              ? static_cast<double>(m.frames - 1) / m.rate_hz
-                              : 0.0;
+  // duration_s: the take's length, frames / rate, as summary.csv and result.json say it;
+  // last_frame_s: the time of the last frame.
+  const double duration = m.rate_hz > 0.0 ? static_cast<double>(m.frames) / m.rate_hz : 0.0;
+  const double last_frame = m.frames > 0 && m.rate_hz > 0.0 ? static_cast<double>(m.frames - 1) / m.rate_hz : 0.0;
 
   ordered_json doc = {
       {"source", m.source},
@@ -194,6 +195,7 @@ std::string describe_json(const motion::RawMotion& m) {
       {"rate_hz", m.rate_hz},
       {"first_time_s", m.first_time_s},
       {"duration_s", duration},
+      {"last_frame_s", last_frame},
       {"marker_count", points},
       {"markers", m.names},
       {"units", motion::to_string(m.unit)},

@@ -22,7 +22,7 @@ Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beat
   Result r;
   r.window_s = options.window_s;
   if (clip.frames() == 0) return r;
-  const double end_s = clip.duration_s();
+  const double end_s = clip.last_frame_s();
   // Candidates are sorted by frame; a two-pointer sweep finds each beat's window.
   std::size_t first = 0;
   std::size_t last_frame = static_cast<std::size_t>(-1);

@@ -119,6 +119,10 @@ void PrepareOptions::validate() const {
 }
 
 double Clip::duration_s() const noexcept {
+  return frames_ == 0 ? 0.0 : static_cast<double>(frames_) / rate_hz_;
+}
+
+double Clip::last_frame_s() const noexcept {
   return frames_ == 0 ? 0.0 : static_cast<double>(frames_ - 1) / rate_hz_;
 }
 

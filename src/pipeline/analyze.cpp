@@ -85,10 +85,10 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
   }
   for (const auto& w : r.beats.warnings) r.warnings.push_back("beats: " + w);
   const double song_end_motion_s = r.audio.duration_s - r.audio.offset_s;
-  if (song_end_motion_s < clip.duration_s()) {
+  if (song_end_motion_s < clip.last_frame_s()) {
     std::ostringstream ss;
     ss << "the song ends at motion time " << song_end_motion_s << " s, before the motion ends ("
-       << clip.duration_s() << " s): beats only where there is music";
+       << clip.last_frame_s() << " s): beats only where there is music";
     r.warnings.push_back("audio: " + ss.str());
   }
   if (r.audio.offset_s < 0.0) {
@@ -98,7 +98,7 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
   }
   for (double b : r.beats.beats_s) {
     const double t = b - r.audio.offset_s;
-    if (t >= 0.0 && t <= clip.duration_s()) r.beats_motion_s.push_back(t);
+    if (t >= 0.0 && t <= clip.last_frame_s()) r.beats_motion_s.push_back(t);
   }
 
   r.pauses = pause::find_pauses(clip, options.pause);

@@ -115,6 +115,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
           {"centre_markers", clip.centre_markers()},
           {"rate_hz", clip.rate_hz()},
           {"duration_s", num(clip.duration_s())},
+          {"last_frame_s", num(clip.last_frame_s())},
           {"file_units", motion::to_string(clip.source_unit())},
           {"file_up_axis", motion::to_string(clip.source_up_axis())},
           {"up_axis", motion::to_string(clip.up_axis())},

@@ -70,7 +70,10 @@ TEST(InfoConvert, InfoOnASharedTrc) {
   EXPECT_EQ(j["markers"][0], "R.ASIS");
   EXPECT_EQ(j["units"], "mm");
   EXPECT_EQ(j["gaps"]["Top.Head"], 0);
-  EXPECT_DOUBLE_EQ(j["duration_s"].get<double>(), 2.5);
+  // Issue 23, item 14: duration_s is the take's length, frames / rate, as in summary.csv and
+  // result.json; the last frame's time is last_frame_s.
+  EXPECT_DOUBLE_EQ(j["duration_s"].get<double>(), 151.0 / 60.0);
+  EXPECT_DOUBLE_EQ(j["last_frame_s"].get<double>(), 2.5);
 }
 
 TEST(InfoConvert, InfoOnACraftedFile) {

@@ -118,7 +118,7 @@ TEST(MotionFile, DescribeJsonTellsWhatTheFileHolds) {
   TempDir tmp;
   write_text(tmp / "small.trc", kSmallTrc);
   const auto j = nlohmann::json::parse(describe_json(read_motion((tmp / "small.trc").string())));
-  for (const char* k : {"source", "format", "frames", "rate_hz", "first_time_s", "duration_s", "marker_count",
+  for (const char* k : {"source", "format", "frames", "rate_hz", "first_time_s", "duration_s", "last_frame_s", "marker_count",
                         "markers", "units", "units_stated", "up_axis", "up_axis_stated", "missing_samples", "gaps",
                         "bones", "centre_points", "heading_pair", "facts", "warnings"}) {
     EXPECT_TRUE(j.contains(k)) << k;
@@ -127,7 +127,8 @@ TEST(MotionFile, DescribeJsonTellsWhatTheFileHolds) {
   EXPECT_EQ(j["frames"], 4);
   EXPECT_EQ(j["rate_hz"], 50.0);
   EXPECT_EQ(j["first_time_s"], -0.04);
-  EXPECT_NEAR(j["duration_s"].get<double>(), 0.06, 1e-12);
+  EXPECT_NEAR(j["duration_s"].get<double>(), 0.08, 1e-12) << "frames / rate (issue 23, item 14)";
+  EXPECT_NEAR(j["last_frame_s"].get<double>(), 0.06, 1e-12) << "(frames − 1) / rate";
   EXPECT_EQ(j["markers"], (std::vector<std::string>{"A", "B", "C"}));
   EXPECT_EQ(j["units"], "mm");
   EXPECT_EQ(j["up_axis"], "y");

@@ -454,7 +454,7 @@ pipeline::AnalyzeResult hand_made(motion::Clip clip, const std::vector<std::size
   }
   r.pauses.threshold_global_m_s = 0.3;
   r.pauses.threshold_local_m_s = 0.2;
-  for (double b = 0.0; b <= clip.duration_s(); b += 0.5) r.beats_motion_s.push_back(b);
+  for (double b = 0.0; b <= clip.last_frame_s(); b += 0.5) r.beats_motion_s.push_back(b);
   for (std::size_t f : keypose_frames) {
     keypose::Keypose k;
     k.frame = f;

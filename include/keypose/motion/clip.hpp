@@ -150,7 +150,12 @@ class Clip {
   double rate_hz() const noexcept { return rate_hz_; }
   std::size_t frames() const noexcept { return frames_; }
   std::size_t markers() const noexcept { return markers_; }
+  /// The length of the take, frames / rate (each frame stands for 1 / rate): what summary.csv,
+  /// result.json and `keypose info` call duration_s. 0 without frames.
   double duration_s() const noexcept;
+  /// The time of the last frame, (frames − 1) / rate: the end of the motion's time line (a beat
+  /// after it falls on no frame). 0 without frames.
+  double last_frame_s() const noexcept;
   double time_s(std::size_t frame) const noexcept { return static_cast<double>(frame) / rate_hz_; }
 
   /// frames × markers × 3, metres, y up.
