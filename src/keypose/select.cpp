@@ -23,17 +23,33 @@ Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beat
   r.window_s = options.window_s;
   if (clip.frames() == 0) return r;
   const double end_s = clip.last_frame_s();
-  // Candidates are sorted by frame; a two-pointer sweep finds each beat's window.
+  // Beats and candidates in time order, whatever order they come in (copies; a candidate keeps
+  // its index into `candidates`). Candidates without a finite time match no beat.
+  std::vector<double> beats;
+  beats.reserve(beats_s.size());
+  for (double b : beats_s) {
+    if (std::isfinite(b)) beats.push_back(b);
+  }
+  std::sort(beats.begin(), beats.end());
+  std::vector<std::size_t> order;
+  order.reserve(candidates.size());
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (std::isfinite(candidates[c].time_s)) order.push_back(c);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return candidates[a].time_s < candidates[b].time_s;
+  });
+  // A two-pointer sweep finds each beat's window.
   std::size_t first = 0;
   std::size_t last_frame = static_cast<std::size_t>(-1);
-  for (double b : beats_s) {
-    if (!std::isfinite(b) || b < 0.0 || b > end_s) continue;
+  for (double b : beats) {
+    if (b < 0.0 || b > end_s) continue;
     ++r.beats_in_motion;
-    while (first < candidates.size() && candidates[first].time_s < b - options.window_s) ++first;
+    while (first < order.size() && candidates[order[first]].time_s < b - options.window_s) ++first;
     std::vector<std::size_t> justified;
-    for (std::size_t c = first; c < candidates.size() && candidates[c].time_s <= b + options.window_s;
-         ++c) {
-      justified.push_back(c);
+    for (std::size_t i = first; i < order.size() && candidates[order[i]].time_s <= b + options.window_s;
+         ++i) {
+      justified.push_back(order[i]);
     }
     if (justified.empty()) {
       ++r.beats_without_candidate;
@@ -46,9 +62,9 @@ Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beat
       continue;
     }
     if (frame == last_frame) {
+      // The keypose keeps its first beat and the candidates within that beat's window (this
+      // beat's others lie outside it).
       ++r.beats_sharing_a_frame;
-      r.keyposes.back().candidates.insert(r.keyposes.back().candidates.end(), justified.begin(),
-                                          justified.end());
       continue;
     }
     last_frame = frame;

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <random>
+
 #include "keypose/error.hpp"
 #include "support/synthetic.hpp"
 
@@ -70,6 +74,72 @@ TEST(SelectKeyposes, TwoBeatsOnOneFrameMakeOneKeypose) {
   const Result r = select_keyposes(clip, {2.0, 2.02}, {cand(20, rate)});
   EXPECT_EQ(r.keyposes.size(), 1u);
   EXPECT_EQ(r.beats_sharing_a_frame, 1u);
+}
+
+// Issue 23, item 8: the merged beat's own candidates (within its window, outside the keypose's
+// beat's) were listed on the keypose.
+TEST(SelectKeyposes, AKeyposeListsOnlyTheCandidatesOfItsOwnBeat) {
+  const double rate = 2.0;
+  const auto clip = moving_clip(400, rate);
+  Options o;
+  o.window_s = 1.0;
+  // Beats 128.77 s and 129.2 s both fall on frame 258 (DANCE_C_4 at --rate-hz 2 --window-s 1);
+  // candidate frame 257 (128.5 s) is within 1 s of the first, 260 (130 s) only of the second.
+  const std::vector<pause::Candidate> c = {cand(257, rate), cand(260, rate)};
+  const Result r = select_keyposes(clip, {128.77, 129.2}, c, o);
+  ASSERT_EQ(r.keyposes.size(), 1u);
+  EXPECT_EQ(r.keyposes[0].frame, 258u);
+  EXPECT_DOUBLE_EQ(r.keyposes[0].beat_s, 128.77);
+  EXPECT_EQ(r.keyposes[0].candidates, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(r.beats_sharing_a_frame, 1u);
+  for (const auto& k : r.keyposes) {
+    for (std::size_t i : k.candidates) {
+      EXPECT_LE(std::abs(c[i].time_s - k.beat_s), o.window_s) << "candidate frame " << c[i].frame;
+    }
+  }
+}
+
+// Issue 23, item 6: beats and candidates were assumed ascending; reversed beats gave no keypose
+// and shuffled candidates few.
+TEST(SelectKeyposes, BeatsAndCandidatesInAnyOrderGiveTheSameKeyposes) {
+  const double rate = 25.0;
+  const auto clip = moving_clip(400, rate);
+  std::vector<double> beats;
+  std::vector<pause::Candidate> c;
+  for (int k = 1; k < 25; ++k) {
+    beats.push_back(0.6 * k);
+    c.push_back(cand(static_cast<std::size_t>(std::lround(0.6 * k * rate)) + 1, rate));
+  }
+  const Result sorted = select_keyposes(clip, beats, c);
+  ASSERT_EQ(sorted.keyposes.size(), 24u);
+  const auto frames_and_candidates = [&](const Result& r, const std::vector<pause::Candidate>& list) {
+    std::vector<std::pair<std::size_t, std::vector<std::size_t>>> out;
+    for (const auto& k : r.keyposes) {
+      std::vector<std::size_t> f;
+      for (std::size_t i : k.candidates) f.push_back(list[i].frame);
+      out.emplace_back(k.frame, f);
+    }
+    return out;
+  };
+  std::vector<double> reversed(beats.rbegin(), beats.rend());
+  const Result r1 = select_keyposes(clip, reversed, c);
+  EXPECT_EQ(frames_and_candidates(r1, c), frames_and_candidates(sorted, c));
+  std::vector<pause::Candidate> shuffled = c;
+  std::mt19937 rng(23);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  const Result r2 = select_keyposes(clip, beats, shuffled);
+  EXPECT_EQ(frames_and_candidates(r2, shuffled), frames_and_candidates(sorted, c));
+  EXPECT_EQ(r2.beats_in_motion, 24u);
+  // Repeated beats share their frame; NaN beats and candidates are ignored.
+  std::vector<double> twice = beats;
+  twice.insert(twice.end(), beats.begin(), beats.end());
+  twice.push_back(std::nan(""));
+  std::vector<pause::Candidate> with_nan = c;
+  with_nan.insert(with_nan.begin(), pause::Candidate{0, std::nan(""), pause::Source::global, 0.0, 0.0});
+  const Result r3 = select_keyposes(clip, twice, with_nan);
+  EXPECT_EQ(r3.keyposes.size(), 24u);
+  EXPECT_EQ(r3.beats_sharing_a_frame, 24u);
+  EXPECT_EQ(r3.beats_in_motion, 48u);
 }
 
 TEST(SelectKeyposes, TimeShiftMovesKeyposesByTheSameFrames) {

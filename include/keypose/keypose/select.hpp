@@ -25,7 +25,9 @@ struct Keypose {
   std::size_t frame = 0;        ///< the beat's frame, round(beat_s · rate)
   double time_s = 0.0;          ///< frame / rate (motion time)
   double beat_s = 0.0;          ///< the beat time (motion time) it snapped to
-  std::vector<std::size_t> candidates;  ///< indices into the candidate list that justified it
+  /// Indices into the candidate list of the candidates within window_s of beat_s, ascending. A
+  /// beat that falls on the frame of the keypose before it adds none (beats_sharing_a_frame).
+  std::vector<std::size_t> candidates;
 };
 
 struct Result {
@@ -37,7 +39,10 @@ struct Result {
   std::size_t beats_sharing_a_frame = 0;   ///< beats that fell on a frame already taken
 };
 
-/// `beats_s` in motion time (song time − audio offset), ascending.
+/// `beats_s` in motion time (song time − audio offset), s; `candidates` as find_pauses gives them.
+/// Either may come in any order: both are taken in time order (sorted copies; a candidate keeps
+/// its index into `candidates`). Beats and candidates whose time is not finite are ignored, and so
+/// are beats outside [0, clip.duration_s()].
 Result select_keyposes(const motion::Clip& clip, const std::vector<double>& beats_s,
                        const std::vector<pause::Candidate>& candidates, const Options& options = {});
 
