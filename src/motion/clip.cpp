@@ -613,11 +613,26 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   clip.centre_markers_ = std::move(body.centre);
   clip.heading_pair_ = body.heading;
 
+  // The reader's own flags (a stream frozen on its own) count by the same rule: a run of at least
+  // frozen_min_frames flagged frames (the reader flags every frame of a run, the first included).
+  std::vector<std::uint8_t> reader_frozen(clip.frames_, 0);
+  if (!raw.reader_frozen.empty() && options.frozen_min_frames != 0) {
+    for (std::size_t f = 0; f < clip.frames_;) {
+      if (raw.reader_frozen[f] == 0) {
+        ++f;
+        continue;
+      }
+      std::size_t end = f;
+      while (end < clip.frames_ && raw.reader_frozen[end] != 0) ++end;
+      if (end - f >= options.frozen_min_frames) std::fill(reader_frozen.begin() + static_cast<std::ptrdiff_t>(f),
+                                                          reader_frozen.begin() + static_cast<std::ptrdiff_t>(end), 1);
+      f = end;
+    }
+  }
   clip.status_.assign(clip.frames_, FrameStatus::valid);
   std::size_t frozen_count = 0, missing_count = 0;
   for (std::size_t f = 0; f < clip.frames_; ++f) {
-    const bool reader_says = !raw.reader_frozen.empty() && raw.reader_frozen[f] != 0 &&
-                             options.frozen_min_frames != 0;
+    const bool reader_says = reader_frozen[f] != 0;
     if (frozen[f] != 0 || reader_says) {
       clip.status_[f] = FrameStatus::frozen;
       ++frozen_count;

@@ -778,6 +778,43 @@ TEST(PrepareFrozen, DetectedOnTheRawData) {
   EXPECT_EQ(clip.valid_frames(), 60u - 6u);
 }
 
+// Issue 23, item 9: the reader's own flags (a dance folder's stream frozen on its own) were counted
+// whatever frozen_min_frames said: runs of 2 always.
+TEST(PrepareFrozen, TheReadersFlagsCountByTheSameLength) {
+  std::vector<double> x(60);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.3 * static_cast<double>(i));
+  RawMotion raw = one_point(x, 10.0);
+  raw.reader_frozen.assign(60, 0);
+  for (std::size_t f = 30; f <= 34; ++f) raw.reader_frozen[f] = 1;  // a run of 5
+  raw.reader_frozen[50] = 1;                                        // and one of 1
+  const auto frozen_with = [&](std::size_t min_frames) {
+    PrepareOptions o;
+    o.frozen_min_frames = min_frames;
+    const Clip clip = prepare(raw, o);
+    std::vector<std::size_t> out;
+    for (std::size_t f = 0; f < clip.frames(); ++f) {
+      if (clip.status()[f] == FrameStatus::frozen) out.push_back(f);
+    }
+    return out;
+  };
+  EXPECT_EQ(frozen_with(2), (std::vector<std::size_t>{30, 31, 32, 33, 34}));
+  EXPECT_EQ(frozen_with(5), (std::vector<std::size_t>{30, 31, 32, 33, 34}));
+  EXPECT_TRUE(frozen_with(6).empty());
+  EXPECT_TRUE(frozen_with(1000).empty());
+  EXPECT_TRUE(frozen_with(0).empty()) << "0 turns the check off";
+}
+
+TEST(PrepareShared, FrozenMinFramesAppliesToADanceFolder) {
+  KEYPOSE_REQUIRE_SHARED(dir, "dance/DANCE_C_4");
+  const RawMotion raw = io::read_dance_folder(dir.string());
+  EXPECT_EQ(prepare(raw).frames() - prepare(raw).valid_frames(), 1459u - 1422u + 1u) << "the default, 2";
+  PrepareOptions o;
+  o.frozen_min_frames = 1000;  // DANCE_C_4's longest frozen run is 38 frames (1422–1459)
+  const Clip clip = prepare(raw, o);
+  EXPECT_EQ(clip.valid_frames(), clip.frames());
+  EXPECT_TRUE(clip.valid(1430));
+}
+
 TEST(PrepareOptionsValidate, Ranges) {
   PrepareOptions o;
   EXPECT_NO_THROW(o.validate());

@@ -73,10 +73,12 @@ struct RawMotion {
   /// Format-specific facts for `keypose info` (e.g. {"processor", "DEC"}, {"storage", "int16"}).
   std::vector<std::pair<std::string, std::string>> facts;
   /// Per frame, 1 where the reader itself saw a frozen stream (e.g. a root track that repeats
-  /// bit for bit while the rest moves). Empty means "none seen". prepare() adds its own check.
+  /// bit for bit while the rest moves), every frame of such a run flagged. Empty means "none
+  /// seen". prepare() adds its own check, and counts a run of these flags only when it is at
+  /// least PrepareOptions::frozen_min_frames long (none when that is 0).
   std::vector<std::uint8_t> reader_frozen;
   std::vector<Bone> bones;                  ///< optional
-  std::vector<std::size_t> centre_points;   ///< body centre = mean of these points (eq. 2's v_c)
+  std::vector<std::size_t> centre_points;   ///< body centre = mean of these points (eq. 3's v_c)
   /// (left, right) points across the hips whose horizontal direction gives the heading.
   std::optional<std::array<std::size_t, 2>> heading_pair;
   double audio_offset_s = 0.0;   ///< time in the song at which frame 0 plays
@@ -99,7 +101,8 @@ struct PrepareOptions {
   /// A run of at least this many consecutive bit-identical frames is a frozen capture and is
   /// marked invalid. 2 (one exact repeat) by default: real capture noise never repeats every
   /// coordinate of every point bit for bit. 0 disables the check. Range 0 or ≥ 2. Judged on the
-  /// data as stored, before any gap filling or filtering.
+  /// data as stored, before any gap filling or filtering; the reader's flags (reader_frozen) by
+  /// the same length.
   std::size_t frozen_min_frames = 2;
   /// The file's up axis, overriding what it says and what the data shows. Unset (default): the
   /// axis the file states, unless it states none or the data contradicts it (the body's long
