@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/report/write.hpp"
@@ -254,7 +255,7 @@ std::vector<Item> discover(const std::string& dir, const DiscoverOptions& option
 }
 
 std::vector<Item> read_manifest(const std::string& path) {
-  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
+  const std::string text = detail::without_bom(detail::read_file(path, detail::kSmallFileLimit));
   const fs::path base = fs::absolute(fs::path(path)).parent_path();
   const auto resolve = [&](const std::string& p) -> std::string {
     if (p.empty()) return p;

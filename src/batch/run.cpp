@@ -471,9 +471,15 @@ std::vector<ItemRecord> run(const std::vector<Item>& items, const RunOptions& op
 std::vector<ItemRecord> collect(const std::vector<std::string>& dirs) {
   std::vector<ItemRecord> records;
   std::map<std::string, std::string> where;
+  std::map<fs::path, std::string> given;  // each folder once, however it is spelt
   for (const auto& d : dirs) {
     std::error_code ec;
     if (!fs::is_directory(d, ec)) throw InputError(d + ": not a folder");
+    const fs::path canonical = fs::weakly_canonical(fs::path(d), ec);
+    const auto [first, new_folder] = given.emplace(ec ? fs::path(d).lexically_normal() : canonical, d);
+    if (!new_folder) {
+      throw OptionError("merge: " + d + " is given twice" + (first->second == d ? "" : " (also as " + first->second + ")"));
+    }
     std::vector<fs::path> subs;
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec)) {
       const std::string n = it->path().filename().string();

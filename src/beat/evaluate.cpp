@@ -300,7 +300,7 @@ Scores evaluate_beats(const std::vector<double>& reference, const std::vector<do
 }
 
 std::vector<double> read_beat_annotations(const std::string& path) {
-  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
+  const std::string text = detail::without_bom(detail::read_file(path, detail::kSmallFileLimit));
   std::vector<double> beats;
   std::size_t line_no = 0;
   std::size_t start = 0;

@@ -591,9 +591,31 @@ motion::LengthUnit guess_unit(const motion::RawMotion& m, std::string& why) {
   return motion::LengthUnit::millimetre;
 }
 
-// The rate of a time column, snapped to a round value when it is one up to rounding.
-double rate_from_times(const std::vector<double>& t) {
+// The unit of the last decimal a time column is printed with (0.001 for "9.983"), 0 when it is
+// printed in full (an exponent, or more than nine decimals: no rounding to allow for).
+double time_resolution(int decimals) {
+  return decimals < 0 || decimals > 9 ? 0.0 : std::pow(10.0, -decimals);
+}
+
+// The rate of a time column: a round rate (a whole number of Hz, NTSC's n / 1.001, or two
+// decimals) when every time is that rate's up to the column's rounding (`resolution`: the unit of
+// its last decimal; the difference of two rounded times is off by at most one unit), else
+// (n − 1) / (t_last − t_first), snapped to six decimals when it is one up to rounding.
+double rate_from_times(const std::vector<double>& t, double resolution) {
   const double rate = static_cast<double>(t.size() - 1) / (t.back() - t.front());
+  if (resolution > 0.0 && std::isfinite(rate) && rate > 0.0) {
+    const auto explains = [&](double r) {
+      if (!(r > 0.0) || std::abs(r - rate) > 0.01 * rate) return false;
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        const double expected = t.front() + static_cast<double>(i) / r;
+        if (std::abs(t[i] - expected) > resolution * (1.0 + 1e-6) + 1e-9 * std::abs(expected)) return false;
+      }
+      return true;
+    };
+    for (const double r : {std::round(rate), std::round(rate * 1.001) / 1.001, std::round(rate * 100.0) / 100.0}) {
+      if (explains(r)) return r;
+    }
+  }
   const double snapped = std::round(rate * 1e6) / 1e6;
   return std::abs(snapped - rate) <= 1e-9 * rate ? snapped : rate;
 }
@@ -726,6 +748,7 @@ motion::RawMotion read_csv(const std::string& path, double rate_hz) {
     raw.names.push_back(name);
   }
   std::vector<double> times;
+  int time_decimals = 0;  // the most decimals a time is printed with (-1: an exponent: exact)
   while (lines.next(line)) {
     if (trim(line).empty()) continue;
     const std::vector<std::string> f = csv_fields(path, lines.number(), line);
@@ -742,6 +765,14 @@ motion::RawMotion read_csv(const std::string& path, double rate_hz) {
                                           " after " + shortest(times.back()));
     }
     times.push_back(t);
+    if (time_decimals >= 0) {
+      const std::string_view field = trim(f[0]);
+      if (field.find_first_of("eE") != std::string_view::npos) {
+        time_decimals = -1;
+      } else if (const auto dot = field.find('.'); dot != std::string_view::npos) {
+        time_decimals = std::max(time_decimals, static_cast<int>(field.size() - dot - 1));
+      }
+    }
     for (std::size_t j = 1; j < f.size(); ++j) {
       double v = kNaN;
       if (!trim(f[j]).empty() && (!parse_number(f[j], v) || std::isinf(v))) {
@@ -757,7 +788,7 @@ motion::RawMotion read_csv(const std::string& path, double rate_hz) {
   if (rate_hz > 0.0) {
     raw.rate_hz = rate_hz;
   } else if (times.size() >= 2) {
-    raw.rate_hz = rate_from_times(times);
+    raw.rate_hz = rate_from_times(times, time_resolution(time_decimals));
   } else {
     throw InputError(path + ": one row only: the frame rate cannot be told from the time column; "
                             "give the rate");
@@ -770,9 +801,12 @@ motion::RawMotion read_csv(const std::string& path, double rate_hz) {
                      " Hz, outside (0, " + shortest(motion::kMaxFrameRateHz) +
                      "] Hz (is the column in seconds?)");
   }
+  // Evenly sampled up to the column's rounding (the first time is rounded too: twice half a unit
+  // of its last decimal), or a microsecond.
+  const double slack = std::max(1e-6, time_resolution(time_decimals));
   for (std::size_t i = 0; i < times.size(); ++i) {
     const double expected = raw.first_time_s + static_cast<double>(i) / raw.rate_hz;
-    if (std::abs(times[i] - expected) > 1e-6 + 1e-9 * std::abs(expected)) {
+    if (std::abs(times[i] - expected) > slack + 1e-9 * std::abs(expected)) {
       raw.warnings.push_back("the time column is not sampled at " + shortest(raw.rate_hz) +
                              " Hz (row " + std::to_string(i + 1) + ": " + shortest(times[i]) +
                              " s, expected " + shortest(expected) + " s): frames are taken as evenly spaced");

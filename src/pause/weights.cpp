@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "core/atomic_file_internal.hpp"
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "motion/body_names_internal.hpp"
 
@@ -22,7 +23,7 @@ std::string trim(const std::string& s) {
 
 std::vector<double> read_weights(const std::string& path, const std::vector<std::string>& names,
                                  double default_weight) {
-  const std::string text = detail::read_file(path, detail::kSmallFileLimit);
+  const std::string text = detail::without_bom(detail::read_file(path, detail::kSmallFileLimit));
   std::unordered_map<std::string, std::size_t> index;
   for (std::size_t i = 0; i < names.size(); ++i) index.emplace(names[i], i);
   std::vector<double> w(names.size(), default_weight);

@@ -176,6 +176,30 @@ TEST(BatchManifest, ReadsColumnsInAnyOrderQuotesCommentsAndRelativePaths) {
   }
 }
 
+// Issue 23, item 11: Excel's "CSV UTF-8" starts with a byte-order mark, which made the header
+// "unknown column '\xEF\xBB\xBFmotion'".
+TEST(BatchManifest, AByteOrderMarkIsSkipped) {
+  TempDir tmp;
+  const fs::path m = tmp / "items.csv";
+  write_text(m, "\xEF\xBB\xBFmotion,name\r\na/walk.c3d,walk\r\n");
+  const auto items = read_manifest(m.string());
+  ASSERT_EQ(items.size(), 1U);
+  EXPECT_EQ(items[0].name, "walk");
+}
+
+// Issue 23, item 17: `--merge A A` said that an item of A "is also in" A, as if two runs shared it.
+TEST(BatchMerge, AFolderGivenTwiceIsSaidSo) {
+  TempDir tmp;
+  fs::create_directories(tmp / "run");
+  try {
+    (void)collect({(tmp / "run").string(), (tmp / "run" / "." ).string()});
+    ADD_FAILURE() << "a folder given twice was merged";
+  } catch (const OptionError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is given twice"));
+    EXPECT_THAT(e.what(), HasSubstr("merge: "));
+  }
+}
+
 TEST(BatchManifest, EveryErrorNamesTheFileAndLine) {
   TempDir tmp;
   const fs::path m = tmp / "bad.csv";

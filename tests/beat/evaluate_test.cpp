@@ -318,6 +318,13 @@ TEST(EvalReader, ReadsCommentsExtraColumnsAndCrlf) {
   EXPECT_EQ(read_beat_annotations(p.string()), (std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5}));
 }
 
+// Issue 23, item 11: a UTF-8 byte-order mark before the first time is skipped.
+TEST(EvalReader, AByteOrderMarkIsSkipped) {
+  test::TempDir tmp;
+  test::write_text(tmp / "bom.beats", "\xEF\xBB\xBF" "0.5\n1.0\n");
+  EXPECT_EQ(read_beat_annotations((tmp / "bom.beats").string()), (std::vector<double>{0.5, 1.0}));
+}
+
 TEST(EvalReader, EmptyFileHasNoBeats) {
   test::TempDir tmp;
   test::write_text(tmp / "empty.beats", "# nothing\n\n");

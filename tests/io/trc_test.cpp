@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -621,6 +622,50 @@ TEST(TrcCsv, MalformedFilesNameTheLine) {
   // One row reads when the rate is given.
   write_text(tmp / "one.csv", "time_s,a_x,a_y,a_z\n0,1,2,3\n");
   EXPECT_EQ(read_csv((tmp / "one.csv").string(), 50.0).rate_hz, 50.0);
+}
+
+// Issue 23, item 16: a time column rounded to 3 decimals at 120 Hz read as 119.994067 Hz, with a
+// warning that it is not sampled at that rate (the TRC reader accepts the same rounding).
+TEST(TrcCsv, TimesRoundedToThreeDecimalsKeepARoundRate) {
+  TempDir tmp;
+  const auto write_times = [&](const fs::path& p, double rate, std::size_t rows, const char* format,
+                               std::size_t skip_row = static_cast<std::size_t>(-1)) {
+    std::string text = "time_s,a_x_m,a_y_m,a_z_m\n";
+    char buf[64];
+    for (std::size_t i = 0; i < rows; ++i) {
+      if (i == skip_row) continue;
+      std::snprintf(buf, sizeof buf, format, static_cast<double>(i) / rate);
+      text += std::string(buf) + "," + std::to_string(i) + ",1,2\n";
+    }
+    write_text(p, text);
+  };
+  for (const double rate : {120.0, 100.0, 60.0, 25.0, 240.0}) {
+    SCOPED_TRACE(rate);
+    write_times(tmp / "r.csv", rate, 1430, "%.3f");
+    const motion::RawMotion m = read_csv((tmp / "r.csv").string());
+    EXPECT_EQ(m.rate_hz, rate);
+    EXPECT_TRUE(m.warnings.empty()) << m.warnings.front();
+  }
+  // NTSC's 29.97 (30000 / 1001) rounded to milliseconds.
+  write_times(tmp / "ntsc.csv", 30000.0 / 1001.0, 900, "%.3f");
+  EXPECT_DOUBLE_EQ(read_csv((tmp / "ntsc.csv").string()).rate_hz, 30.0 / 1.001);
+  // Printed in full (write_csv's shortest form): the rate is the time column's, as before.
+  write_times(tmp / "full.csv", 65.0533, 499, "%.17g");
+  EXPECT_NEAR(read_csv((tmp / "full.csv").string()).rate_hz, 65.0533, 1e-9);
+  // A row missing is more than rounding: the warning stays.
+  write_times(tmp / "gap.csv", 120.0, 400, "%.3f", 200);
+  const motion::RawMotion gap = read_csv((tmp / "gap.csv").string());
+  ASSERT_FALSE(gap.warnings.empty());
+  EXPECT_THAT(gap.warnings.front(), HasSubstr("not sampled at"));
+}
+
+// Issue 23, item 11 (every text reader): a UTF-8 byte-order mark is skipped.
+TEST(TrcCsv, AByteOrderMarkIsSkipped) {
+  TempDir tmp;
+  write_text(tmp / "bom.csv", "\xEF\xBB\xBFtime_s,a_x_m,a_y_m,a_z_m\n0,1,2,3\n0.5,1,2,3\n");
+  const motion::RawMotion m = read_csv((tmp / "bom.csv").string());
+  EXPECT_EQ(m.names, (std::vector<std::string>{"a"}));
+  EXPECT_EQ(m.rate_hz, 2.0);
 }
 
 }  // namespace

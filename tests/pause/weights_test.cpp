@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "keypose/error.hpp"
+#include "support/test_data.hpp"
 
 namespace keypose::pause {
 namespace {
@@ -20,6 +21,14 @@ TEST(WeightPresets, UniformAndExtremities) {
   EXPECT_THROW(preset_weights("heavy", names), OptionError);
   EXPECT_THROW(preset_weights("extremities", {"C7", "T10", "STRN"}), InputError);
   EXPECT_EQ(weight_presets(), (std::vector<std::string>{"uniform", "extremities"}));
+}
+
+// Issue 23, item 11: a weights file saved with a UTF-8 byte-order mark read its first name with
+// the mark glued to it.
+TEST(WeightsFile, AByteOrderMarkIsSkipped) {
+  test::TempDir tmp;
+  test::write_text(tmp / "w.txt", "\xEF\xBB\xBFLFHD,3\nC7,0.5\n");
+  EXPECT_EQ(read_weights((tmp / "w.txt").string(), {"LFHD", "C7", "T10"}, 1.0), (std::vector<double>{3, 0.5, 1}));
 }
 
 }  // namespace
