@@ -288,6 +288,9 @@ class Basis:
     @property
     def fitted_frames(self) -> int: ...
     @property
+    def rank(self) -> int:
+        """Components the fitted frames determine (at most fitted_frames - 1)."""
+    @property
     def mean(self) -> FloatArray: ...
     @property
     def eigenvalues_m2(self) -> FloatArray: ...
@@ -316,7 +319,10 @@ class BasisResult:
     @property
     def error_frames(self) -> int: ...
     @property
-    def dim(self) -> int: ...
+    def dim(self) -> int:
+        """The dimension evaluated: the one asked, at most the basis's rank."""
+    @property
+    def rank(self) -> int: ...
     @property
     def latent(self) -> FloatArray:
         """frames x dim, metres."""

@@ -52,6 +52,13 @@ py::array_t<float, py::array::c_style> mono_of(py::handle signal) {
   if (a.ndim() != 2) throw py::value_error("signal: expected samples or samples x channels, got " +
                                            std::to_string(a.ndim()) + " dimensions");
   const py::ssize_t n = a.shape(0), ch = a.shape(1);
+  if (n == 0) throw py::value_error("signal: no samples (shape 0 x " + std::to_string(ch) + ")");
+  if (ch > n || ch == 0) {
+    // (2, N) is channels first: read as samples x channels it would be 2 samples of N channels.
+    throw py::value_error("signal: expected samples x channels, got shape " + std::to_string(n) + " x " +
+                          std::to_string(ch) + (ch > n ? " (more channels than samples: channels first? pass "
+                                                         "signal.T)" : " (no channel)"));
+  }
   py::array_t<float> mono(n);
   auto r = a.unchecked<2>();
   auto w = mono.mutable_unchecked<1>();
@@ -410,6 +417,8 @@ void bind_stages(py::module_& m) {
           "Fits the basis on rows `frames` of a PoseFrames (at least 2). Raises InputError otherwise.")
       .def_property_readonly("dims", [](const Basis& b) { return b.basis->dims(); })
       .def_property_readonly("fitted_frames", [](const Basis& b) { return b.basis->fitted_frames(); })
+      .def_property_readonly("rank", [](const Basis& b) { return b.basis->rank(); },
+                             "components the fitted frames determine (at most fitted_frames - 1)")
       .def_property_readonly(
           "mean",
           [](py::object self) {
@@ -533,7 +542,10 @@ void bind_stages(py::module_& m) {
                              "the same over keypose frames, metres")
       .def_property_readonly("error_frames", [](const BasisResult& b) { return b.result->errors.frames; },
                              "valid frames summed")
-      .def_property_readonly("dim", [](const BasisResult& b) { return b.result->dim; })
+      .def_property_readonly("dim", [](const BasisResult& b) { return b.result->dim; },
+                             "the dimension evaluated: the one asked, at most the basis's rank")
+      .def_property_readonly("rank", [](const BasisResult& b) { return b.result->rank; },
+                             "components the basis's frames determine")
       .def_property_readonly(
           "latent",
           [](py::object self) {
@@ -628,6 +640,12 @@ void bind_stages(py::module_& m) {
           py::gil_scoped_release release;
           r = std::make_shared<const reduce::BasisResult>(
               reduce::evaluate(*mo.clip, *poses.poses, *basis.basis, name, std::move(f), dim, k, true));
+        }
+        if (r->dim < dim) {
+          const std::string text = "evaluate: dim " + std::to_string(dim) + " is beyond the basis's rank " +
+                                   std::to_string(r->dim) + " (the components beyond it are the eigen-solver's "
+                                   "choice): evaluated at dim " + std::to_string(r->dim);
+          if (PyErr_WarnEx(PyExc_UserWarning, text.c_str(), 1) != 0) throw py::error_already_set();
         }
         return BasisResult{std::move(r), mo.clip->markers()};
       },

@@ -183,7 +183,9 @@ void fill_from(ItemRecord& r, const pipeline::AnalyzeResult& a) {
   r.tempo_bpm = a.beats.tempo_bpm;
   r.beats = a.beats_motion_s.size();
   r.keyposes = a.keyposes.keyposes.size();
-  r.dim = a.reduction.dim;
+  // The dimension the keypose and uniform bases were compared at (below the one asked when the
+  // keyposes determine fewer components: the errors and their ratio are at this one).
+  r.dim = a.reduction.keypose ? a.reduction.keypose->dim : a.reduction.dim;
   r.warnings = a.warnings.size();
   const auto* kb = a.reduction.keypose.get();
   const auto* ub = a.reduction.uniform.get();

@@ -715,6 +715,14 @@ BeatResult track_onsets(std::vector<float> onset, double onset_rate_hz,
 
 BeatResult track_signal(std::span<const float> mono, double rate_hz, const TrackOptions& options) {
   options.validate();
+  // A NaN or an infinity would spread through every spectrum after it (an all-NaN signal came out
+  // as "silent"): refused, naming the first.
+  for (std::size_t i = 0; i < mono.size(); ++i) {
+    if (!std::isfinite(mono[i])) {
+      throw InputError("signal: sample " + std::to_string(i) + " of " + std::to_string(mono.size()) + " is " +
+                       (std::isnan(mono[i]) ? "NaN" : "infinite") + "; samples must be finite");
+    }
+  }
   std::vector<float> onset = onset_function(mono, rate_hz, options.onset);
   const double duration_s = static_cast<double>(mono.size()) / rate_hz;
   const detail::OnsetTiming timing = detail::onset_timing(

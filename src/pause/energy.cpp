@@ -8,6 +8,7 @@
 
 #include "core/simd_internal.hpp"
 #include "core/sum_internal.hpp"
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::pause {
@@ -56,7 +57,7 @@ KEYPOSE_HOT_LOOP void velocity_row(const double* p, std::size_t width, std::size
 std::vector<std::uint8_t> differentiable(const motion::Clip& clip, std::size_t h) {
   const std::size_t frames = clip.frames();
   std::vector<std::uint8_t> ok(frames, 0);
-  if (frames < 2 * h + 1) return ok;
+  if (h > frames / 2) return ok;  // 2h + 1 > frames
   std::vector<std::size_t> invalid_prefix(frames + 1, 0);
   for (std::size_t f = 0; f < frames; ++f) {
     invalid_prefix[f + 1] = invalid_prefix[f] + (clip.valid(f) ? 0 : 1);
@@ -141,6 +142,7 @@ std::vector<double> marker_velocities(const motion::Clip& clip, std::size_t h) {
   const std::size_t width = clip.markers() * 3;
   std::vector<double> v(clip.frames() * width, kNaN);
   if (h == 0) h = 1;
+  if (h > clip.frames() / 2) return v;  // 2h + 1 > frames: no window fits in the clip
   const std::vector<std::uint8_t> ok = differentiable(clip, h);
   const double scale = sg_scale(clip.rate_hz(), h);
   for (std::size_t t = 0; t < ok.size(); ++t) {
@@ -150,6 +152,9 @@ std::vector<double> marker_velocities(const motion::Clip& clip, std::size_t h) {
 }
 
 double quantile(std::vector<double> values, double q) {
+  if (!(q >= 0.0 && q <= 1.0)) {
+    throw OptionError("quantile: q must be in [0, 1], got " + ::keypose::detail::to_text(q));
+  }
   std::erase_if(values, [](double x) { return !std::isfinite(x); });
   if (values.empty()) return kNaN;
   const double pos = q * static_cast<double>(values.size() - 1);
@@ -168,7 +173,7 @@ std::vector<std::size_t> local_minima(const std::vector<double>& values, std::si
   std::vector<std::size_t> minima;
   if (h == 0) h = 1;
   const std::size_t n = values.size();
-  if (n < 2 * h + 1) return minima;
+  if (h > n / 2) return minima;  // 2h + 1 > n (without overflowing 2h + 1)
   for (std::size_t t = h; t + h < n; ++t) {
     const double x = values[t];
     if (!std::isfinite(x) || !(x <= threshold)) continue;

@@ -250,6 +250,31 @@ class detail::PoseSource {
   std::vector<double> heading_, cos_, sin_;  // heading: per frame, and cos, sin of its opposite
 };
 
+namespace {
+// PoseFrames is a plain struct a caller can fill: its arrays must match its counts.
+void check_pose_frames(const PoseFrames& p, const char* what) {
+  const bool ok = p.dims % 3 == 0 && (p.dims == 0 || p.frames <= p.data.max_size() / p.dims) &&
+                  p.data.size() == p.frames * p.dims && p.root_m.size() == p.frames * 3 &&
+                  p.heading_rad.size() == p.frames;
+  if (!ok) {
+    throw InputError(std::string(what) + ": pose frames of " + std::to_string(p.frames) + " × " +
+                     std::to_string(p.dims) + " hold " + std::to_string(p.data.size()) + " values, " +
+                     std::to_string(p.root_m.size()) + " root and " + std::to_string(p.heading_rad.size()) +
+                     " heading values (expected frames × dims, frames × 3, frames; dims a multiple of 3)");
+  }
+}
+
+// Every frame index below `frames`; `what` names the list in the message.
+void check_frames(const std::vector<std::size_t>& list, std::size_t frames, const std::string& what) {
+  for (std::size_t f : list) {
+    if (f >= frames) {
+      throw InputError(what + ": frame " + std::to_string(f) + " is outside the " + std::to_string(frames) +
+                       " frames (0 to " + std::to_string(frames == 0 ? 0 : frames - 1) + ")");
+    }
+  }
+}
+}  // namespace
+
 PoseFrames pose_frames(const motion::Clip& clip, PoseSpace space) {
   const detail::PoseSource source(clip, space);
   PoseFrames out;
@@ -270,7 +295,15 @@ PoseFrames pose_frames(const motion::Clip& clip, PoseSpace space) {
 
 void to_world(const PoseFrames& poses, std::size_t frame, std::span<const double> pose,
               std::span<double> world_out) {
-  assert(pose.size() == poses.dims && world_out.size() == poses.dims);
+  check_pose_frames(poses, "to_world");
+  if (frame >= poses.frames) {
+    throw InputError("to_world: frame " + std::to_string(frame) + " is outside the " +
+                     std::to_string(poses.frames) + " frames of the poses");
+  }
+  if (pose.size() != poses.dims || world_out.size() != poses.dims) {
+    throw InputError("to_world: a pose of " + std::to_string(poses.dims) + " values expected, got " +
+                     std::to_string(pose.size()) + " in and room for " + std::to_string(world_out.size()));
+  }
   detail::PoseSource(poses).to_world(frame, pose.data(), world_out.data());
 }
 
@@ -307,12 +340,26 @@ KEYPOSE_HOT_LOOP void shifted_rows(const detail::PoseSource& poses, const std::s
 }  // namespace
 
 Basis Basis::fit(const PoseFrames& poses, const std::vector<std::size_t>& frames) {
+  check_pose_frames(poses, "Basis::fit");
+  check_frames(frames, poses.frames, "Basis::fit");
   return fit(detail::PoseSource(poses), frames);
 }
 
 Basis Basis::fit(const detail::PoseSource& poses, const std::vector<std::size_t>& frames) {
   if (frames.size() < 2) {
     throw InputError("a PCA basis needs at least 2 frames, got " + std::to_string(frames.size()));
+  }
+  {
+    // Each frame once: a repeated frame adds no variance but weighs the mean and the covariance
+    // as if it did (fit([0, 0, 0]) would claim ρ = 1).
+    std::vector<std::uint8_t> seen(poses.frames(), 0);
+    for (std::size_t f : frames) {
+      assert(f < poses.frames());
+      if (seen[f] != 0) {
+        throw InputError("a PCA basis takes each frame once: frame " + std::to_string(f) + " is given twice");
+      }
+      seen[f] = 1;
+    }
   }
   const std::size_t n = poses.dims();
   const std::size_t m = frames.size();
@@ -368,11 +415,26 @@ Basis Basis::fit(const detail::PoseSource& poses, const std::vector<std::size_t>
     if (v(arg) < 0) v = -v;
     std::copy(v.data(), v.data() + dims, b.components_.begin() + i * dims);
   }
+  const double largest = b.eigenvalues_.empty() ? 0.0 : b.eigenvalues_.front();
+  std::size_t rank = 0;
+  while (rank < b.eigenvalues_.size() && rank + 1 < m && b.eigenvalues_[rank] > kRankTolerance * largest &&
+         b.eigenvalues_[rank] > 0.0) {
+    ++rank;
+  }
+  b.rank_ = rank;
   return b;
 }
 
+std::span<const double> Basis::component(std::size_t i) const {
+  if (i >= dims()) {
+    throw InputError("Basis::component: " + std::to_string(i) + " is beyond the " + std::to_string(dims()) +
+                     " components");
+  }
+  return {components_.data() + i * dims(), dims()};
+}
+
 double Basis::contribution(std::size_t d) const {
-  assert(d >= 1);
+  if (d < 1) throw OptionError("d: must be at least 1, got 0");
   double total = 0.0, part = 0.0;
   for (std::size_t i = 0; i < eigenvalues_.size(); ++i) {
     total += eigenvalues_[i];
@@ -382,7 +444,15 @@ double Basis::contribution(std::size_t d) const {
 }
 
 void Basis::project(std::span<const double> pose, std::size_t d, std::span<double> latent) const {
-  assert(pose.size() == dims() && latent.size() == d && d <= dims());
+  if (d < 1 || d > dims()) {
+    throw OptionError("d: must be in [1, " + std::to_string(dims()) + "] (the basis's dimensions), got " +
+                      std::to_string(d));
+  }
+  if (pose.size() != dims() || latent.size() != d) {
+    throw InputError("Basis::project: a pose of " + std::to_string(dims()) + " values and room for " +
+                     std::to_string(d) + " expected, got " + std::to_string(pose.size()) + " and " +
+                     std::to_string(latent.size()));
+  }
   for (std::size_t i = 0; i < d; ++i) {
     const double* w = components_.data() + i * dims();
     double s = 0.0;
@@ -392,7 +462,11 @@ void Basis::project(std::span<const double> pose, std::size_t d, std::span<doubl
 }
 
 void Basis::reconstruct(std::span<const double> latent, std::span<double> pose) const {
-  assert(pose.size() == dims() && latent.size() <= dims());
+  if (pose.size() != dims() || latent.size() > dims()) {
+    throw InputError("Basis::reconstruct: at most " + std::to_string(dims()) + " latent values and room for " +
+                     std::to_string(dims()) + " expected, got " + std::to_string(latent.size()) + " and " +
+                     std::to_string(pose.size()));
+  }
   std::copy(mean_.begin(), mean_.end(), pose.begin());
   for (std::size_t i = 0; i < latent.size(); ++i) {
     const double* w = components_.data() + i * dims();
@@ -484,15 +558,16 @@ KEYPOSE_HOT_LOOP void project_row(const double* pose, const double* mean, const 
 struct Evaluation {
   const Basis* basis = nullptr;
   BasisResult result;
+  std::size_t dim = 0;  // the dimension evaluated
   bool keep_reconstruction = false;
   double marker_sum = 0.0, keypose_marker_sum = 0.0;
   std::size_t keypose_count = 0;
 };
 
-// Evaluates every basis of `jobs` at dimension `dim` in one pass over the frames, block by block
+// Evaluates every basis of `jobs` at its dimension in one pass over the frames, block by block
 // (project_row, then the norms of P^l − P: eq. 12). A long capture's poses are made once.
 KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseSource& poses,
-                                   std::size_t dim, const std::vector<std::size_t>& keypose_frames,
+                                   const std::vector<std::size_t>& keypose_frames,
                                    std::vector<Evaluation>& jobs) {
   const std::size_t n = poses.dims(), count = poses.frames();
   const std::size_t markers = clip.markers();
@@ -502,8 +577,9 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
     BasisResult& r = job.result;
     r.eigenvalues = job.basis->eigenvalues();
     for (std::size_t d = 1; d <= 5; ++d) r.contribution[d - 1] = job.basis->contribution(d);
-    r.dim = dim;
-    r.latent.resize(count * dim);
+    r.dim = job.dim;
+    r.rank = job.basis->rank();
+    r.latent.resize(count * job.dim);
     if (job.keep_reconstruction) r.reconstruction_m.resize(count * n);
   }
   const std::size_t block_rows = std::min(count, kBlockFrames);
@@ -515,6 +591,7 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
     for (auto& job : jobs) {
       BasisResult& r = job.result;
       const Basis& basis = *job.basis;
+      const std::size_t dim = job.dim;
       const double* w = basis.component(0).data();  // rows = top-d eigenvectors
       const double* mean = basis.mean().data();
       double* latent = r.latent.data() + at * dim;
@@ -561,10 +638,18 @@ KEYPOSE_HOT_LOOP void evaluate_all(const motion::Clip& clip, const detail::PoseS
   }
 }
 
+// The dimension a basis of `rank` is evaluated at when `dim` is asked: at most its rank, since the
+// components beyond it are the solver's choice — except the whole space (dim = dims), where the
+// reconstruction is exact whichever they are.
+std::size_t effective_dim(std::size_t dim, std::size_t dims, std::size_t rank) {
+  return dim >= dims ? dim : std::min(dim, rank);
+}
+
 Evaluation evaluation(const Basis& basis, std::string name, std::vector<std::size_t> frames,
-                      bool keep_reconstruction) {
+                      std::size_t dim, bool keep_reconstruction) {
   Evaluation e;
   e.basis = &basis;
+  e.dim = dim;
   e.result.name = std::move(name);
   e.result.frames = std::move(frames);
   e.keep_reconstruction = keep_reconstruction;
@@ -576,9 +661,26 @@ Evaluation evaluation(const Basis& basis, std::string name, std::vector<std::siz
 BasisResult evaluate(const motion::Clip& clip, const PoseFrames& poses, const Basis& basis,
                      std::string name, std::vector<std::size_t> frames, std::size_t dim,
                      const std::vector<std::size_t>& keypose_frames, bool keep_reconstruction) {
+  check_pose_frames(poses, "evaluate");
+  if (poses.frames != clip.frames() || poses.dims != 3 * clip.markers()) {
+    throw InputError("evaluate: the poses (" + std::to_string(poses.frames) + " frames × " +
+                     std::to_string(poses.dims) + ") are not those of " + clip.source() + " (" +
+                     std::to_string(clip.frames()) + " frames × " + std::to_string(3 * clip.markers()) + ")");
+  }
+  if (basis.dims() != poses.dims) {
+    throw InputError("evaluate: the basis has " + std::to_string(basis.dims()) + " dimensions, the poses " +
+                     std::to_string(poses.dims));
+  }
+  if (dim < 1 || dim > basis.dims()) {
+    throw OptionError("dim: must be in [1, " + std::to_string(basis.dims()) + "] (3 × markers), got " +
+                      std::to_string(dim));
+  }
+  check_frames(frames, clip.frames(), "evaluate: frames");
+  check_frames(keypose_frames, clip.frames(), "evaluate: keypose_frames");
   std::vector<Evaluation> jobs;
-  jobs.push_back(evaluation(basis, std::move(name), std::move(frames), keep_reconstruction));
-  evaluate_all(clip, detail::PoseSource(poses), dim, keypose_frames, jobs);
+  jobs.push_back(evaluation(basis, std::move(name), std::move(frames), effective_dim(dim, basis.dims(), basis.rank()),
+                            keep_reconstruction));
+  evaluate_all(clip, detail::PoseSource(poses), keypose_frames, jobs);
   return std::move(jobs.front().result);
 }
 
@@ -613,13 +715,32 @@ Result reduce(const motion::Clip& clip, const std::vector<std::size_t>& keypose_
     r.warnings.push_back("only " + std::to_string(keypose_frames.size()) +
                          " keyposes: the keypose and uniform bases need at least 2");
   }
+  // Components beyond a basis's rank are the solver's choice, not the data's: a basis is evaluated
+  // at most at its rank, and the keypose and uniform bases at one dimension, so that their errors
+  // compare.
   std::vector<Evaluation> jobs;
-  if (all_basis) jobs.push_back(evaluation(*all_basis, "all_frames", std::move(all), false));
-  if (keypose_basis) {
-    jobs.push_back(evaluation(*keypose_basis, "keypose", keypose_frames, options.keep_reconstructions));
-    jobs.push_back(evaluation(*uniform_basis, "uniform", std::move(uni), options.keep_reconstructions));
+  if (all_basis) {
+    const std::size_t d = effective_dim(options.dim, all_basis->dims(), all_basis->rank());
+    if (d < options.dim) {
+      r.warnings.push_back("dim " + std::to_string(options.dim) + " is beyond the rank of the all-frames basis (" +
+                           std::to_string(all_basis->rank()) + "): it is evaluated at d = " + std::to_string(d));
+    }
+    jobs.push_back(evaluation(*all_basis, "all_frames", std::move(all), d, false));
   }
-  evaluate_all(clip, poses, options.dim, keypose_frames, jobs);
+  if (keypose_basis) {
+    const std::size_t rank = std::min(keypose_basis->rank(), uniform_basis->rank());
+    const std::size_t d = effective_dim(options.dim, keypose_basis->dims(), rank);
+    if (d < options.dim) {
+      r.warnings.push_back("dim " + std::to_string(options.dim) + " is beyond the rank of the keypose and uniform bases (" +
+                           std::to_string(keypose_basis->rank()) + " and " + std::to_string(uniform_basis->rank()) +
+                           "; " + std::to_string(keypose_frames.size()) + " frames determine at most " +
+                           std::to_string(keypose_frames.size() - 1) + " components): both are evaluated at d = " +
+                           std::to_string(d));
+    }
+    jobs.push_back(evaluation(*keypose_basis, "keypose", keypose_frames, d, options.keep_reconstructions));
+    jobs.push_back(evaluation(*uniform_basis, "uniform", std::move(uni), d, options.keep_reconstructions));
+  }
+  evaluate_all(clip, poses, keypose_frames, jobs);
   for (auto& job : jobs) {
     auto result = std::make_unique<BasisResult>(std::move(job.result));
     if (result->name == "all_frames") {

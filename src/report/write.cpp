@@ -38,6 +38,8 @@ ordered_json basis_json(const reduce::BasisResult* b) {
   return ordered_json{
       {"frames", b->frames.size()},
       {"frames_used", b->frames},
+      {"dim", b->dim},
+      {"rank", b->rank},
       {"contribution", contribution},
       {"error_total_m", num(b->errors.error_total_m)},
       {"mean_marker_error_m", num(b->errors.mean_marker_error_m)},

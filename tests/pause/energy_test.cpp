@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 #include "keypose/error.hpp"
 #include "support/synthetic.hpp"
@@ -217,6 +220,45 @@ TEST(Quantile, KnownValues) {
   EXPECT_DOUBLE_EQ(quantile({4, 1, 3, 2}, 0.5), 2.5);
   EXPECT_DOUBLE_EQ(quantile({1, std::numeric_limits<double>::quiet_NaN(), 3}, 1.0), 3.0);
   EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
+}
+
+// Issue 23, item 5: arguments of the public API out of range. A quantile outside [0, 1] read
+// outside the values; a half window of 2^63 overflowed 2h + 1 and wrote beyond the result.
+TEST(PauseApi, OutOfRangeArgumentsAreRefusedOrFindNothing) {
+  EXPECT_THROW((void)quantile({1, 2, 3}, 2.0), OptionError);
+  EXPECT_THROW((void)quantile({1, 2, 3}, -0.5), OptionError);
+  EXPECT_THROW((void)quantile({1, 2, 3}, std::nan("")), OptionError);
+  const std::size_t huge = std::size_t{1} << 63;
+  EXPECT_TRUE(local_minima({3, 2, 1, 2, 3}, huge, 10).empty());
+  EXPECT_TRUE(local_minima({3, 2, 1, 2, 3}, 3, 10).empty()) << "2h + 1 = 7 > 5 values";
+  const auto clip = make_clip(20, 2, 10.0, [](std::size_t f, std::size_t m) {
+    return std::array<double, 3>{0.1 * static_cast<double>(f * (m + 1)), 1.0, 0.0};
+  });
+  for (const std::size_t h : {huge, std::size_t{10}, std::numeric_limits<std::size_t>::max()}) {
+    const auto v = marker_velocities(clip, h);
+    ASSERT_EQ(v.size(), 20u * 2 * 3);
+    for (double x : v) EXPECT_TRUE(std::isnan(x)) << "no window of 2h + 1 frames fits in 20";
+  }
+  EXPECT_NEAR(marker_velocities(clip, 9)[9 * 6], 1.0, 1e-9) << "h = 9: frames 9 and 10 have a window";
+}
+
+// The relative threshold is the median of the energy where it is defined, not over every valid
+// frame (docs/method.md): the frames within h of the ends have no energy and count for neither side.
+TEST(FindPauses, TheThresholdIsTheMedianOfTheDefinedEnergy) {
+  const auto clip = make_clip(60, 2, 20.0, [](std::size_t f, std::size_t m) {
+    const double t = static_cast<double>(f) / 20.0;
+    return std::array<double, 3>{std::sin(3.0 * t) * static_cast<double>(m + 1), 1.0, 0.2 * t * t};
+  });
+  const Result r = find_pauses(clip);
+  std::vector<double> defined;
+  for (double e : r.energy_global_m_s) {
+    if (std::isfinite(e)) defined.push_back(e);
+  }
+  ASSERT_LT(defined.size(), clip.valid_frames()) << "some valid frames have no energy";
+  std::sort(defined.begin(), defined.end());
+  const std::size_t n = defined.size();
+  const double median = n % 2 == 1 ? defined[n / 2] : 0.5 * (defined[n / 2 - 1] + defined[n / 2]);
+  EXPECT_NEAR(r.threshold_global_m_s, median, 1e-12 * median);
 }
 
 TEST(PauseOptions, InvalidOptionsThrow) {

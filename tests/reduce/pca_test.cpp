@@ -1,5 +1,6 @@
 #include "keypose/reduce/pca.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -263,6 +264,101 @@ TEST(Reduce, ErrorsAreTheSameInEveryPoseSpaceAtFullDimension) {
     const Result r = reduce(clip, {1, 9, 17, 25, 33, 41, 49, 57, 65, 73, 79, 2, 4}, o);
     EXPECT_LT(r.keypose->errors.error_total_m, 1e-8) << to_string(space);
   }
+}
+
+// Issue 23, item 7: with M keyposes the keypose and uniform bases have rank M − 1; the components
+// beyond it are whatever the eigen-solver returns, and they entered the latents and the errors.
+TEST(Reduce, TheDimensionIsCappedAtTheRankOfTheKeyposes) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 0.3);
+  const auto clip = make_clip(60, 4, 25.0, [&](std::size_t, std::size_t) {
+    return std::array<double, 3>{n(rng), 1.0 + n(rng), n(rng)};
+  });
+  Options o;
+  o.space = PoseSpace::world;
+  o.dim = 3;
+  for (const std::vector<std::size_t>& keys : {std::vector<std::size_t>{5, 40}, std::vector<std::size_t>{5, 20, 40}}) {
+    SCOPED_TRACE(keys.size());
+    const Result r = reduce(clip, keys, o);
+    ASSERT_TRUE(r.keypose && r.uniform && r.all_frames);
+    const std::size_t rank = keys.size() - 1;
+    EXPECT_EQ(r.dim, 3u) << "the dimension asked";
+    EXPECT_EQ(r.keypose->rank, rank);
+    EXPECT_EQ(r.keypose->dim, rank);
+    EXPECT_EQ(r.uniform->dim, rank) << "the same dimension as the keypose basis";
+    EXPECT_EQ(r.keypose->latent.size(), 60u * rank);
+    EXPECT_EQ(r.all_frames->dim, 3u) << "59 frames of 12 coordinates: rank 12";
+    bool warned = false;
+    for (const auto& w : r.warnings) warned |= w.find("both are evaluated at d = " + std::to_string(rank)) != std::string::npos;
+    EXPECT_TRUE(warned);
+    // The errors are those of the determined components alone: the same as asking for d = rank.
+    Options at_rank = o;
+    at_rank.dim = rank;
+    const Result exact = reduce(clip, keys, at_rank);
+    EXPECT_DOUBLE_EQ(r.keypose->errors.error_total_m, exact.keypose->errors.error_total_m);
+    EXPECT_DOUBLE_EQ(r.uniform->errors.error_total_m, exact.uniform->errors.error_total_m);
+  }
+  // evaluate() caps alike; the whole space (d = 12) is exact whatever the rank.
+  const auto poses = pose_frames(clip, PoseSpace::world);
+  const Basis b = Basis::fit(poses, {1, 2, 3});
+  EXPECT_EQ(b.rank(), 2u);
+  EXPECT_EQ(evaluate(clip, poses, b, "x", {1, 2, 3}, 3, {}, false).dim, 2u);
+  EXPECT_EQ(evaluate(clip, poses, b, "x", {1, 2, 3}, 12, {}, false).dim, 12u);
+}
+
+TEST(Basis, RankOfDataOfKnownRank) {
+  const auto clip = rank_two_clip(200, 5);
+  const auto poses = pose_frames(clip, PoseSpace::world);
+  std::vector<std::size_t> frames(200);
+  for (std::size_t i = 0; i < 200; ++i) frames[i] = i;
+  EXPECT_EQ(Basis::fit(poses, frames).rank(), 2u);
+  EXPECT_EQ(Basis::fit(poses, {0, 50}).rank(), 1u);
+}
+
+// Issue 23, item 15: fit([0, 0, 0]) was accepted and claimed ρ = 1.
+TEST(Basis, RefusesARepeatedFrame) {
+  const auto clip = rank_two_clip(10, 2);
+  const auto poses = pose_frames(clip, PoseSpace::world);
+  try {
+    (void)Basis::fit(poses, {0, 0, 0});
+    ADD_FAILURE() << "repeated frames were fitted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("frame 0 is given twice"));
+  }
+  EXPECT_THROW(Basis::fit(poses, {3, 4, 3}), InputError);
+  EXPECT_THROW(reduce(clip, {2, 5, 2}), InputError) << "keypose frames too";
+}
+
+// Issue 23, item 5: indices entering the public API are checked (is_keypose[f] = 1 wrote out of
+// bounds for a keypose frame beyond the clip).
+TEST(Evaluate, IndicesOutsideTheClipAreRefused) {
+  const auto clip = rank_two_clip(20, 2);
+  const auto poses = pose_frames(clip, PoseSpace::world);
+  const Basis b = Basis::fit(poses, {1, 5, 9});
+  EXPECT_THROW(evaluate(clip, poses, b, "x", {1, 5, 9}, 2, {5, 1000000000}, true), InputError);
+  EXPECT_THROW(evaluate(clip, poses, b, "x", {1, 5, 20}, 2, {}, true), InputError);
+  EXPECT_THROW(evaluate(clip, poses, b, "x", {1, 5, 9}, 0, {}, true), OptionError);
+  EXPECT_THROW(evaluate(clip, poses, b, "x", {1, 5, 9}, 7, {}, true), OptionError);
+  const auto other = pose_frames(rank_two_clip(21, 2), PoseSpace::world);
+  EXPECT_THROW(evaluate(clip, other, b, "x", {1}, 2, {}, true), InputError);
+  EXPECT_NO_THROW(evaluate(clip, poses, b, "x", {1, 5, 9}, 2, {0, 19}, true));
+  EXPECT_THROW(Basis::fit(poses, {1, 20}), InputError);
+  EXPECT_THROW(Basis::fit(poses, {1, static_cast<std::size_t>(-1)}), InputError);
+  std::vector<double> w(6);
+  EXPECT_THROW(to_world(poses, 20, poses.row(0), w), InputError);
+  std::vector<double> short_out(5);
+  EXPECT_THROW(to_world(poses, 0, poses.row(0), short_out), InputError);
+  PoseFrames broken = poses;
+  broken.heading_rad.pop_back();
+  EXPECT_THROW(to_world(broken, 0, poses.row(0), w), InputError);
+  EXPECT_THROW(Basis::fit(broken, {1, 2}), InputError);
+  std::vector<double> z(2);
+  EXPECT_THROW(b.project(poses.row(0), 0, z), OptionError);
+  EXPECT_THROW(b.project(poses.row(0), 7, z), OptionError);
+  EXPECT_THROW(b.project(poses.row(0), 3, z), InputError) << "room for 2, not 3";
+  EXPECT_THROW(b.reconstruct(std::vector<double>(7), w), InputError);
+  EXPECT_THROW((void)b.component(6), InputError);
+  EXPECT_THROW((void)b.contribution(0), OptionError);
 }
 
 TEST(ReduceOptions, InvalidDimAndPoseSpace) {

@@ -157,7 +157,8 @@ std::vector<float> onset_function(std::span<const float> mono, double rate_hz,
 BeatResult track_onsets(std::vector<float> onset, double onset_rate_hz,
                         const TrackOptions& options = {}, double onset_start_s = 0.0);
 
-/// Beat tracking of a mono signal.
+/// Beat tracking of a mono signal. Throws InputError naming the first sample that is NaN or
+/// infinite.
 BeatResult track_signal(std::span<const float> mono, double rate_hz,
                         const TrackOptions& options = {});
 

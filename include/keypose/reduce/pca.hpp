@@ -63,7 +63,8 @@ struct Result;
 /// A PCA basis fitted on chosen frames.
 class Basis {
  public:
-  /// Fits the basis on rows `frames` of `poses` (needs ≥ 2 frames). Throws InputError otherwise.
+  /// Fits the basis on rows `frames` of `poses`: at least 2 different frames, each once, each
+  /// below poses.frames. Throws InputError otherwise.
   static Basis fit(const PoseFrames& poses, const std::vector<std::size_t>& frames);
 
   std::size_t dims() const noexcept { return mean_.size(); }
@@ -71,16 +72,20 @@ class Basis {
   const std::vector<double>& mean() const noexcept { return mean_; }
   /// Eigenvalues λ_1 ≥ λ_2 ≥ … ≥ 0 of the covariance (divisor M − 1), m².
   const std::vector<double>& eigenvalues() const noexcept { return eigenvalues_; }
-  /// Eigenvector i (unit length, dims values). Sign fixed so its largest |component| is > 0.
-  std::span<const double> component(std::size_t i) const {
-    return {components_.data() + i * dims(), dims()};
-  }
-  /// ρ(d) = Σ_{i≤d} λ_i / Σ λ_i, d ≥ 1 (1 when all variance is zero).
+  /// Eigenvector i < dims() (unit length, dims values). Sign fixed so its largest |component| is
+  /// > 0. Only the first rank() are determined by the data. Throws InputError for i ≥ dims().
+  std::span<const double> component(std::size_t i) const;
+  /// How many components the fitted frames determine: at most M − 1 for M frames, and only those
+  /// whose eigenvalue exceeds kRankTolerance × λ_1 (the others are the eigen-solver's rounding,
+  /// directions it picks at will). Evaluating beyond it gives solver-dependent numbers.
+  std::size_t rank() const noexcept { return rank_; }
+  /// ρ(d) = Σ_{i≤d} λ_i / Σ λ_i (eq. 11), d ≥ 1 (1 when all variance is zero). Throws OptionError
+  /// for d = 0.
   double contribution(std::size_t d) const;
 
-  /// P^d = W_d (P − K̄), eq. 10.
+  /// P^d = W_d (P − K̄), eq. 9. d in [1, dims()]; pose: dims() values, latent_out: d.
   void project(std::span<const double> pose, std::size_t d, std::span<double> latent_out) const;
-  /// P^l = K̄ + W_dᵀ P^d, eq. 11.
+  /// P^l = K̄ + W_dᵀ P^d, eq. 10. latent: at most dims() values; pose_out: dims().
   void reconstruct(std::span<const double> latent, std::span<double> pose_out) const;
 
  private:
@@ -90,7 +95,13 @@ class Basis {
   std::vector<double> eigenvalues_;
   std::vector<double> components_;  // row i = eigenvector i
   std::size_t fitted_frames_ = 0;
+  std::size_t rank_ = 0;
 };
+
+/// An eigenvalue at most this fraction of the largest is rounding, not variance: the solver's
+/// error is about dims · ε · λ_1 (≤ 1e-13 λ_1 at a few hundred dimensions), while the smallest
+/// real variance a capture has — (0.1 mm of marker noise)² against (1 m)² — is 1e-8 of it.
+inline constexpr double kRankTolerance = 1e-10;
 
 /// Reconstruction errors of a basis at dimension d, over valid frames.
 struct Errors {
@@ -107,7 +118,8 @@ struct BasisResult {
   std::vector<double> eigenvalues;       ///< all of them, m²
   std::array<double, 5> contribution{};  ///< ρ(1..5)
   Errors errors;
-  std::size_t dim = 0;
+  std::size_t dim = 0;                   ///< the dimension evaluated: the one asked, at most rank (but 3 · markers)
+  std::size_t rank = 0;                  ///< Basis::rank() of the basis
   std::vector<double> latent;            ///< frames × dim: P^d(t) for every frame
   std::vector<double> reconstruction_m;  ///< frames × markers × 3, world coordinates
 };
@@ -122,10 +134,14 @@ struct Options {
   void validate(std::size_t markers) const;
 };
 
-/// The three bases of the paper's evaluation.
+/// The three bases of the paper's evaluation. Each basis is evaluated at `dim` or, when that is
+/// beyond what its frames determine, at its rank (a warning says so), unless `dim` is the whole
+/// space (3 · markers: every basis reconstructs exactly there). The keypose and uniform bases are
+/// always evaluated at the same dimension, the smaller of their two ranks, so that their errors
+/// compare: with M keyposes, at most M − 1.
 struct Result {
   PoseSpace space = PoseSpace::heading;
-  std::size_t dim = 0;
+  std::size_t dim = 0;  ///< the dimension asked (options.dim); each BasisResult::dim the one used
   std::unique_ptr<BasisResult> keypose;     ///< null when fewer than 2 keyposes
   std::unique_ptr<BasisResult> uniform;     ///< M uniformly spaced valid frames; null with keypose
   std::unique_ptr<BasisResult> all_frames;  ///< every valid frame
@@ -140,7 +156,11 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
 Result reduce(const motion::Clip& clip, const std::vector<std::size_t>& keypose_frames,
               const Options& options = {});
 
-/// Evaluates one basis: projection, reconstruction and errors of every frame.
+/// Evaluates one basis at min(dim, basis.rank()) (at dim when dim = 3 · markers, the whole space,
+/// where the reconstruction is exact whatever the rank): projection, reconstruction and errors of every
+/// frame. `poses` must be pose_frames(clip, …); dim in [1, 3 · markers]; `frames` (recorded) and
+/// `keypose_frames` (where mean_marker_error_at_keyposes_m is measured) below clip.frames().
+/// Throws InputError or OptionError otherwise.
 BasisResult evaluate(const motion::Clip& clip, const PoseFrames& poses, const Basis& basis,
                      std::string name, std::vector<std::size_t> frames, std::size_t dim,
                      const std::vector<std::size_t>& keypose_frames, bool keep_reconstruction);
