@@ -178,12 +178,12 @@ class Pauses:
     def warnings(self) -> list[str]: ...
 
 def find_pauses(motion: Motion, *, energy: Literal["speed", "vector"] = "speed",
-                threshold_quantile: float = 0.5, threshold_m_s: float = 0.0,
+                threshold_quantile: float = 0.5, threshold_m_s: float | None = None,
                 velocity_window_s: float = 0.2, minimum_half_window_s: float = 0.1,
                 weights: PathLike | Sequence[float] | None = None,
                 weights_preset: Literal["uniform", "extremities"] | None = None,
                 default_weight: float = 1.0) -> Pauses:
-    """E_G, E_L (eqs. 1-2, m/s) and the pause candidates (eq. 3)."""
+    """E_G, E_L (eqs. 2-3, m/s) and the pause candidates."""
 
 def marker_velocities(motion: Motion, half_window_frames: int) -> FloatArray:
     """Marker velocities, frames x markers x 3, m/s."""
@@ -396,7 +396,7 @@ def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
             gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
             lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",
             energy: Literal["speed", "vector"] = "speed", threshold_quantile: float = 0.5,
-            threshold_m_s: float = 0.0, velocity_window_s: float = 0.2,
+            threshold_m_s: float | None = None, velocity_window_s: float = 0.2,
             minimum_half_window_s: float = 0.1, weights: PathLike | Sequence[float] | None = None,
             weights_preset: Literal["uniform", "extremities"] | None = None,
             default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,
@@ -410,7 +410,7 @@ def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
              gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
              lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",
              energy: Literal["speed", "vector"] = "speed", threshold_quantile: float = 0.5,
-             threshold_m_s: float = 0.0, velocity_window_s: float = 0.2,
+             threshold_m_s: float | None = None, velocity_window_s: float = 0.2,
              minimum_half_window_s: float = 0.1, weights: PathLike | Sequence[float] | None = None,
              weights_preset: Literal["uniform", "extremities"] | None = None,
              default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,

@@ -104,6 +104,10 @@ struct ParsedOptions {
 /// (OptionError with the CLI's message).
 ParsedOptions parse_options(const char* function, const py::kwargs& kwargs, unsigned groups);
 
+/// A library message "field: …" with the field named as the long option the CLI spells ("--window-s:
+/// …"), when it is one of the keyword options (asf_path → --asf); other messages as they are.
+std::string named_as_option(const std::string& message);
+
 /// {name: default} of the options in `groups`, as Python values (None for "unset").
 py::dict option_defaults(unsigned groups);
 

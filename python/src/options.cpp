@@ -37,12 +37,14 @@ double to_double(const std::string& option, py::handle v) {
   return py::cast<double>(v);
 }
 
-std::size_t to_size(const std::string& option, py::handle v) {
+// A whole number; `range` says in words which ones the option takes (the library checks the
+// rest of it: "dim: must be in [1, 69] (3 × markers)").
+std::size_t to_size(const std::string& option, py::handle v, const char* range) {
   if (PyBool_Check(v.ptr()) || !py::hasattr(v, "__index__")) type_error(option, "an int", v);
   const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(v.ptr()));
   if (!i) throw py::error_already_set();
-  if (i < py::int_(0)) {
-    throw OptionError("--" + option + ": expected a whole number ≥ 0, got " + std::to_string(py::cast<long long>(i)));
+  if (i < py::int_(0) || i > py::int_(std::numeric_limits<std::size_t>::max())) {
+    throw OptionError("--" + option + ": must be " + range + ", got " + py::cast<std::string>(py::repr(i)));
   }
   return py::cast<std::size_t>(i);
 }
@@ -75,14 +77,16 @@ std::string dashed(const char* name) {
   return s;
 }
 
+// `range`: for a whole-number option, the numbers it takes, in words.
 template <class T>
-Spec number(const char* name, T AnalyzeSettings::*field, Group group, const char* doc) {
+Spec number(const char* name, T AnalyzeSettings::*field, Group group, const char* doc,
+            const char* range = "a whole number ≥ 0") {
   Spec s{name, group, doc, {}, {}};
   const std::string option = dashed(name);
   if constexpr (std::is_same_v<T, double>) {
     s.set = [field, option](AnalyzeSettings& a, py::handle v) { a.*field = to_double(option, v); };
   } else {
-    s.set = [field, option](AnalyzeSettings& a, py::handle v) { a.*field = to_size(option, v); };
+    s.set = [field, option, range](AnalyzeSettings& a, py::handle v) { a.*field = to_size(option, v, range); };
   }
   s.get = [field](const AnalyzeSettings& a) { return py::cast(a.*field); };
   return s;
@@ -130,7 +134,8 @@ const std::vector<Spec>& specs() {
                    return a.audio_offset_s ? py::object(py::float_(*a.audio_offset_s)) : py::object(py::none());
                  }});
     t.push_back(number("frozen_min_frames", &AnalyzeSettings::frozen_min_frames, Group::prepare,
-                       "runs of at least this many bit-identical frames are frozen capture (0 = off)"));
+                       "runs of at least this many bit-identical frames are frozen capture (0 = off)",
+                       "0 (off) or a whole number ≥ 2"));
     t.push_back({"up_axis", Group::prepare,
                  "the file's up axis, \"x\" | \"y\" | \"z\" | \"-x\" | \"-y\" | \"-z\"; None = what the "
                  "file says, unless the data shows otherwise",
@@ -157,8 +162,24 @@ const std::vector<Spec>& specs() {
                      "formula read literally)"));
     t.push_back(number("threshold_quantile", &AnalyzeSettings::threshold_quantile, Group::pause,
                        "pause threshold: this quantile of each energy's own values, (0, 1]"));
-    t.push_back(number("threshold_m_s", &AnalyzeSettings::threshold_m_s, Group::pause,
-                       "pause threshold as a fixed speed, m/s (> 0 replaces threshold_quantile)"));
+    t.push_back({"threshold_m_s", Group::pause,
+                 "pause threshold as a fixed speed, m/s, in (0, 1000] (replaces threshold_quantile); "
+                 "None = the quantile",
+                 [](AnalyzeSettings& a, py::handle v) {
+                   if (v.is_none()) {
+                     a.threshold_m_s = 0.0;  // unset (AnalyzeSettings: 0 = the quantile)
+                     return;
+                   }
+                   const double x = to_double("threshold-m-s", v);
+                   if (!(x > 0.0)) {
+                     throw OptionError("--threshold-m-s: must be a speed in (0, 1000] m/s (None: the "
+                                       "quantile threshold), got " + std::string(py::str(v)));
+                   }
+                   a.threshold_m_s = x;
+                 },
+                 [](const AnalyzeSettings& a) {
+                   return a.threshold_m_s == 0.0 ? py::object(py::none()) : py::object(py::float_(a.threshold_m_s));
+                 }});
     t.push_back(number("velocity_window_s", &AnalyzeSettings::velocity_window_s, Group::pause,
                        "Savitzky-Golay differentiation window, s"));
     t.push_back(number("minimum_half_window_s", &AnalyzeSettings::minimum_half_window_s, Group::pause,
@@ -194,7 +215,8 @@ const std::vector<Spec>& specs() {
                        "a candidate within +- this of a beat makes a keypose, s"));
     t.push_back(text("pose", &AnalyzeSettings::pose, Group::reduce,
                      "pose space for PCA: \"world\" | \"relative\" | \"heading\""));
-    t.push_back(number("dim", &AnalyzeSettings::dim, Group::reduce, "latent dimension d (the paper's: 3)"));
+    t.push_back(number("dim", &AnalyzeSettings::dim, Group::reduce, "latent dimension d (the paper's: 3)",
+                       "a whole number from 1 to 3 × the markers"));
     return t;
   }();
   return table;
@@ -232,6 +254,15 @@ ParsedOptions parse_options(const char* function, const py::kwargs& kwargs, unsi
     out.given.push_back(name);
   }
   return out;
+}
+
+std::string named_as_option(const std::string& message) {
+  const std::size_t colon = message.find(':');
+  if (colon == std::string::npos || colon == 0) return message;
+  const std::string field = message.substr(0, colon);
+  const std::string name = field == "asf_path" ? "asf" : field;
+  const bool known = std::any_of(specs().begin(), specs().end(), [&](const Spec& s) { return name == s.name; });
+  return known ? "--" + dashed(name.c_str()) + message.substr(colon) : message;
 }
 
 py::dict option_defaults(unsigned groups) {

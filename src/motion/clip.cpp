@@ -309,8 +309,9 @@ std::vector<std::string> drop_unseen_points(RawMotion& raw) {
       raw.heading_pair = std::array<std::size_t, 2>{new_index[l], new_index[r]};
     }
   }
-  raw.warnings.push_back(std::to_string(dropped.size()) +
-                         " points are never seen in any frame and are dropped: " + join(dropped));
+  raw.warnings.push_back(::keypose::detail::count_of(dropped.size(), "point") +
+                         (dropped.size() == 1 ? " is" : " are") +
+                         " never seen in any frame and dropped: " + join(dropped));
   return dropped;
 }
 
@@ -581,15 +582,15 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   const GapSummary gaps = fill_all_gaps(pos, raw.frames, points, max_run, options.gap_fill);
   clip.filled_samples_ = gaps.filled_samples;
   if (gaps.filled_gaps > 0) {
-    raw.warnings.push_back(std::to_string(gaps.filled_gaps) + " gaps (" +
-                           std::to_string(gaps.filled_samples) + " samples) of at most " +
+    raw.warnings.push_back(::keypose::detail::count_of(gaps.filled_gaps, "gap") + " (" +
+                           ::keypose::detail::count_of(gaps.filled_samples, "sample") + ") of at most " +
                            format_number(options.max_gap_s) + " s filled (" +
                            to_string(options.gap_fill) + ")");
   }
   if (gaps.left_gaps > 0) {
     raw.warnings.push_back(
-        std::to_string(gaps.left_gaps) + " gaps (" + std::to_string(gaps.left_samples) +
-        " samples) stay missing: " +
+        ::keypose::detail::count_of(gaps.left_gaps, "gap") + " (" + ::keypose::detail::count_of(gaps.left_samples, "sample") +
+        (gaps.left_gaps == 1 ? ") stays" : ") stay") + " missing: " +
         (options.gap_fill == GapFill::none
              ? std::string("gap filling is off")
              : "longer than " + format_number(options.max_gap_s) + " s or at an end of the take"));
@@ -649,12 +650,12 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   }
   clip.valid_frames_ = clip.frames_ - frozen_count - missing_count;
   if (frozen_count > 0) {
-    raw.warnings.push_back(std::to_string(frozen_count) +
-                           " frames are part of frozen (bit-identical) runs and are not used");
+    raw.warnings.push_back(::keypose::detail::count_of(frozen_count, "frame") + (frozen_count == 1 ? " is" : " are") +
+                           " part of frozen (bit-identical) runs and not used");
   }
   if (missing_count > 0) {
-    raw.warnings.push_back(std::to_string(missing_count) +
-                           " frames have missing coordinates and are not used");
+    raw.warnings.push_back(::keypose::detail::count_of(missing_count, "frame") + (missing_count == 1 ? " has" : " have") +
+                           " missing coordinates and " + (missing_count == 1 ? "is" : "are") + " not used");
   }
   clip.positions_m_ = std::move(pos);
   clip.names_ = std::move(raw.names);

@@ -71,7 +71,7 @@ AnalyzeOptions AnalyzeSettings::options() const {
   if (constant_tempo) o.beat.mode = beat::TempoMode::constant;
   o.pause.form = energy == "vector" ? pause::EnergyForm::vector_sum : pause::EnergyForm::speed_sum;
   o.pause.threshold_quantile = threshold_quantile;
-  if (threshold_m_s > 0.0) {
+  if (threshold_m_s != 0.0) {  // 0 = unset; a negative or NaN speed is refused by validate()
     o.pause.threshold_mode = pause::ThresholdMode::absolute;
     o.pause.threshold_m_s = threshold_m_s;
   }

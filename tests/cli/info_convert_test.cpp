@@ -174,7 +174,7 @@ TEST(InfoConvert, UsageErrorsExitOne) {
   test::write_text(tmp / "good.trc", crafted_trc());
   const auto r = run_cli("info " + q(tmp / "good.trc") + " --rate-hz -5");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.err, HasSubstr("rate_hz"));
+  EXPECT_THAT(r.err, HasSubstr("--rate-hz: must be"));  // the option as typed (issue 23, item 17)
   EXPECT_EQ(run_cli("info " + q(tmp / "good.trc") + " --asf x.asf").exit_code, 1);
 }
 
@@ -248,8 +248,8 @@ TEST(CliAnalyzeFiles, BadPreparationFlagsExitOne) {
       {" --heading LASI", "--heading"},
       {" --gap-fill spline", ""},
       {" --up-axis up", ""},
-      {" --max-gap-s 11", "max_gap_s"},
-      {" --lowpass-hz 30", "lowpass_hz"},  // 50 Hz: must be below 25
+      {" --max-gap-s 11", "--max-gap-s: must be in [0, 10] s"},
+      {" --lowpass-hz 30", "--lowpass-hz: "},  // 50 Hz: must be below 25
       {" --weights-preset heavy", ""},
   };
   for (const auto& c : cases) {

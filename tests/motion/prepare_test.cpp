@@ -84,7 +84,7 @@ TEST(PrepareGaps, LinearKnownAnswer) {
   EXPECT_DOUBLE_EQ(clip.frame(6)[1], 1.0);  // every axis of the point is filled
   EXPECT_EQ(clip.valid_frames(), 10u);
   EXPECT_EQ(clip.filled_samples(), 3u);
-  EXPECT_TRUE(any_warning(clip, "1 gaps (3 samples)"));
+  EXPECT_TRUE(any_warning(clip, "1 gap (3 samples) of at most")) << "issue 23: not \"1 gaps\"";
 }
 
 TEST(PrepareGaps, CubicKnownAnswers) {

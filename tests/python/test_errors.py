@@ -67,7 +67,7 @@ def test_bad_options(demo_input):
     motion = keypose.read_motion(str(demo_input))
     with pytest.raises(keypose.OptionError, match="read_motion"):
         keypose.analyze(motion, gap_fill="none")  # a preparation option for a prepared motion
-    with pytest.raises(keypose.OptionError, match="min_bpm"):
+    with pytest.raises(keypose.OptionError, match="--min-bpm: must be in"):  # the CLI's name (issue 23)
         keypose.track_beats(np.zeros(8000, np.float32), rate_hz=8000.0, min_bpm=0.0)
 
 

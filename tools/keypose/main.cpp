@@ -3,16 +3,20 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <csignal>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <thread>
 #include <unistd.h>
@@ -30,6 +34,7 @@
 #include "keypose/demo/score.hpp"
 #include "keypose/demo/synth.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
 #include "keypose/pause/weights.hpp"
 #include "keypose/pipeline/analyze.hpp"
@@ -49,6 +54,38 @@ constexpr int kExitOk = 0;
 constexpr int kExitUsage = 1;
 constexpr int kExitInput = 2;
 constexpr int kExitInternal = 3;
+
+// A whole-number option, checked on its text (CLI11 would read "-1" into an unsigned as 2^64 − 1,
+// and its own range checks print a 308-digit bound): `words` says which numbers it takes.
+CLI::Validator whole_number(std::uint64_t lo, std::uint64_t hi, const std::string& words,
+                            const std::string& help) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(begin, end, v);
+        const bool ok = ec == std::errc() && ptr == end && begin != end && v >= lo && v <= hi;
+        return ok ? std::string() : "must be " + words + ", got " + text;
+      },
+      help);  // in --help beside the type, without spaces: "UINT:≥1=3"
+}
+
+// A number in seconds, metres per second …: `positive` refuses 0 and below; it must be finite.
+CLI::Validator finite_number(bool positive, const std::string& words) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double v = 0.0;
+        const char* begin = text.data() + (text.starts_with('+') ? 1 : 0);
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(begin, end, v);
+        const bool ok = ec == std::errc() && ptr == end && begin != end && std::isfinite(v) && (!positive || v > 0.0);
+        return ok ? std::string() : "must be " + words + ", got " + text;
+      },
+      positive ? ">0" : "FINITE");
+}
+
+constexpr std::uint64_t kAnyCount = std::numeric_limits<std::uint64_t>::max();
 
 // How a motion file is read: shared by analyze, info and convert.
 struct ReadFlags {
@@ -94,7 +131,10 @@ struct AnalyzeFlags {
     cmd.add_option("--pose", s.pose, "Pose space for PCA: world | relative | heading")
         ->check(CLI::IsMember({"world", "relative", "heading"}))
         ->capture_default_str();
-    cmd.add_option("--dim", s.dim, "Latent dimension d (the paper's choice: 3)")->capture_default_str();
+    cmd.add_option("--dim", s.dim, "Latent dimension d (the paper's choice: 3), 1 to 3 × the markers")
+        // The text only (a whole number); the range, which depends on the markers, is the library's.
+        ->check(whole_number(0, kAnyCount, "a whole number from 1 to 3 × the markers", "1..3×markers"))
+        ->capture_default_str();
     cmd.add_option("--window-s", s.window_s, "A candidate within ± this of a beat makes a keypose (s)")
         ->capture_default_str();
     cmd.add_option("--min-bpm", s.min_bpm, "Slowest tempo searched (BPM)")->capture_default_str();
@@ -110,7 +150,9 @@ struct AnalyzeFlags {
                    "Pause threshold: this quantile of each energy's own values")
         ->capture_default_str();
     cmd.add_option("--threshold-m-s", s.threshold_m_s,
-                   "Pause threshold as a fixed speed in m/s (replaces --threshold-quantile)");
+                   "Pause threshold as a fixed speed in m/s, in (0, 1000] (replaces --threshold-quantile; "
+                   "without it, the quantile)")
+        ->check(finite_number(true, "a speed in (0, 1000] m/s (leave it out for --threshold-quantile)"));
     cmd.add_option("--velocity-window-s", s.velocity_window_s,
                    "Savitzky-Golay differentiation window (s)")
         ->capture_default_str();
@@ -127,6 +169,7 @@ struct AnalyzeFlags {
         ->capture_default_str();
     cmd.add_option("--frozen-min-frames", s.frozen_min_frames,
                    "Runs of at least this many bit-identical frames are frozen capture (0 = off)")
+        ->check(whole_number(0, kAnyCount, "0 (off) or a whole number ≥ 2", "0|≥2"))  // 1: the library's words
         ->capture_default_str();
     cmd.add_option("--up-axis", s.up_axis,
                    "The file's up axis: x | y | z | -x | -y | -z (-z: the file's z points down); "
@@ -180,6 +223,11 @@ struct AnalyzeFlags {
   }
 };
 
+// "1 point", "3 points".
+std::string count_of(std::size_t n, const std::string& one, const std::string& many = "") {
+  return std::to_string(n) + " " + (n == 1 ? one : (many.empty() ? one + "s" : many));
+}
+
 std::string pct(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%5.1f", 100.0 * x);
@@ -187,18 +235,19 @@ std::string pct(double x) {
 }
 
 void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string& out_dir) {
-  std::printf("motion   %s: %zu frames at %g Hz (%zu valid), %zu markers\n", r.clip.source().c_str(),
-              r.clip.frames(), r.clip.rate_hz(), r.clip.valid_frames(), r.clip.markers());
-  std::printf("prepare  file in %s, up axis %s%s; %zu samples filled, %zu points dropped\n",
+  std::printf("motion   %s: %s at %g Hz (%zu valid), %s\n", r.clip.source().c_str(),
+              count_of(r.clip.frames(), "frame").c_str(), r.clip.rate_hz(), r.clip.valid_frames(),
+              count_of(r.clip.markers(), "marker").c_str());
+  std::printf("prepare  file in %s, up axis %s%s; %s filled, %s dropped\n",
               keypose::motion::to_string(r.clip.source_unit()),
               keypose::motion::to_string(r.clip.up_axis()),
-              r.clip.up_axis_detected() ? " (detected)" : "", r.clip.filled_samples(),
-              r.clip.dropped_points().size());
+              r.clip.up_axis_detected() ? " (detected)" : "", count_of(r.clip.filled_samples(), "sample").c_str(),
+              count_of(r.clip.dropped_points().size(), "point").c_str());
   std::printf("song     %s: %.1f s, offset %.2f s\n", r.audio.path.c_str(), r.audio.duration_s,
               r.audio.offset_s);
-  std::printf("tempo    %.1f BPM, %zu beats in the motion\n", r.beats.tempo_bpm, r.beats_motion_s.size());
-  std::printf("pauses   %zu candidates (%zu global, %zu local minima)\n", r.pauses.candidates.size(),
-              r.pauses.minima_global, r.pauses.minima_local);
+  std::printf("tempo    %.1f BPM, %s in the motion\n", r.beats.tempo_bpm, count_of(r.beats_motion_s.size(), "beat").c_str());
+  std::printf("pauses   %s (%zu global, %s)\n", count_of(r.pauses.candidates.size(), "candidate").c_str(),
+              r.pauses.minima_global, count_of(r.pauses.minima_local, "local minimum", "local minima").c_str());
   std::printf("keyposes %zu (%.0f %% of the beats)\n", r.keyposes.keyposes.size(),
               r.beats_motion_s.empty() ? 0.0
                                        : 100.0 * static_cast<double>(r.keyposes.keyposes.size()) /
@@ -465,8 +514,9 @@ int run_convert(const std::string& in, const std::string& out, const ConvertFlag
   std::vector<std::string> warnings = raw.warnings;
   for (auto& w : keypose::io::write_motion(out, raw)) warnings.push_back(std::move(w));
   for (const auto& w : warnings) std::fprintf(stderr, "keypose convert: warning: %s\n", w.c_str());
-  std::printf("wrote    %s: %zu frames at %g Hz, %zu points, %s, %s up%s, from %s\n", out.c_str(),
-              raw.frames, raw.rate_hz, raw.names.size(), keypose::motion::to_string(raw.unit),
+  std::printf("wrote    %s: %s at %g Hz, %s, %s, %s up%s, from %s\n", out.c_str(),
+              count_of(raw.frames, "frame").c_str(), raw.rate_hz, count_of(raw.names.size(), "point").c_str(),
+              keypose::motion::to_string(raw.unit),
               keypose::motion::to_string(raw.up_axis), turned.c_str(), in.c_str());
   return kExitOk;
 }
@@ -487,8 +537,13 @@ struct StudyCreateFlags {
     cmd.add_option("--instructions", options.instructions, "Text shown before the first trial");
     cmd.add_option("--trials", options.trials,
                    "Trials per participant (0 = every dance once; more = again with sides swapped)")
+        ->check(whole_number(0, keypose::study::kMaxTrialsPerParticipant,
+                             "0 (every dance once) or a whole number up to " +
+                                 std::to_string(keypose::study::kMaxTrialsPerParticipant),
+                             "0.." + std::to_string(keypose::study::kMaxTrialsPerParticipant)))
         ->capture_default_str();
     cmd.add_option("--seed", seed, "Randomisation seed (default: random; recorded in STUDY.json)")
+        ->check(whole_number(0, kAnyCount, "a whole number from 0 to 2^64 − 1", "≥0"))
         ->each([this](const std::string&) { seed_given = true; });
     cmd.add_option("--conditions", conditions, "The two tracks compared, A,B (ids of player tracks)")
         ->capture_default_str();
@@ -598,7 +653,9 @@ struct StudyServeFlags {
     cmd.add_option("STUDY", study, "STUDY.json (written by `keypose study create`)")->required()->check(CLI::ExistingFile);
     cmd.add_option("--db", db, "The votes (SQLite; created when missing)")->required();
     cmd.add_option("--host", options.host, "Address to bind (loopback unless told otherwise)")->capture_default_str();
-    cmd.add_option("--port", options.port, "Port (0 = any free port)")->capture_default_str();
+    cmd.add_option("--port", options.port, "Port (0 = any free port)")
+        ->check(whole_number(0, 65535, "a port number from 0 to 65535 (0 = any free port)", "0..65535"))
+        ->capture_default_str();
     cmd.add_option("--admin-token", options.admin_token,
                    "Token of the admin page /admin?token=… (default: random, printed; ≥ 16 characters)");
   }
@@ -655,9 +712,9 @@ struct BatchFlags {
                    "CSV manifest (name,motion,audio[,audio_offset_s,rate_hz,asf]); docs/batch.md");
     cmd.add_option("--out", out, "Output folder: <name>/ per item, summary.csv, summary.json, corpus.html")
         ->required();
-    cmd.add_option("--jobs,-j", jobs, "Items analysed at once (threads); default: the number of cores")
+    cmd.add_option("--jobs,-j", jobs, "Items analysed at once (threads, ≥ 1); default: the number of cores")
         ->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(whole_number(1, kAnyCount, "a whole number ≥ 1", "≥1"));
     cmd.add_flag("--force", force, "Rerun items finished by an earlier run with the same inputs and options");
     cmd.add_flag("--quiet,-q", quiet, "No progress on stderr");
     cmd.add_flag("--list,--dry-run", list,
@@ -669,7 +726,7 @@ struct BatchFlags {
     cmd.add_option("--item", item,
                    "Run only item K (1-based, in the order of --list / the manifest) into --out; no summary "
                    "(gather with --merge)")
-        ->check(CLI::PositiveNumber);
+        ->check(whole_number(1, kAnyCount, "a whole number ≥ 1 (an item number of --list)", "≥1"));
     cmd.add_option("--merge", merge,
                    "Merge the item folders of these batch output folders into --out's summary.csv, "
                    "summary.json and corpus.html; analyse nothing")
@@ -689,7 +746,8 @@ struct BatchFlags {
 void print_batch_end(const std::vector<keypose::batch::ItemRecord>& records, const std::string& out_dir,
                      bool with_summary) {
   const keypose::batch::Corpus c = keypose::batch::aggregate(records);
-  std::printf("batch    %zu items: %zu ok (%zu finished earlier), %zu failed\n", c.items, c.ok, c.resumed, c.failed);
+  std::printf("batch    %s: %zu ok (%zu finished earlier), %zu failed\n", count_of(c.items, "item").c_str(), c.ok,
+              c.resumed, c.failed);
   for (const auto& r : records) {
     if (r.status != "ok") std::printf("failed   %s: %s\n", r.name.c_str(), r.error.c_str());
   }
@@ -728,7 +786,8 @@ int run_batch(const BatchFlags& f) {
   }
   if (!f.manifest_out.empty()) {
     keypose::report::write_file(f.manifest_out, kb::manifest_csv(items));
-    std::printf("manifest %s: %zu items (run one with --item K, K = 1..%zu)\n", f.manifest_out.c_str(), items.size(),
+    std::printf("manifest %s: %s (run one with --item K, K = 1..%zu)\n", f.manifest_out.c_str(),
+                count_of(items.size(), "item").c_str(),
                 items.size());
     return kExitOk;
   }
@@ -749,8 +808,11 @@ int run_batch(const BatchFlags& f) {
       const kb::Item& it = items[i];
       const kb::ItemState st = kb::item_state(it, o);
       const bool skip = !f.force && st == kb::ItemState::finished;
+      // The song a run would use: the item's, else --audio, else the one a dance folder holds.
+      std::string song = !it.audio.empty() ? it.audio : o.settings.audio;
+      if (song.empty() && keypose::io::is_dance_folder(it.motion)) song = keypose::io::dance_folder_song(it.motion);
       std::printf("%zu\t%s\t%s\t%s\t%s\t%s\n", f.item != 0 ? f.item : i + 1, it.name.c_str(), kb::to_string(st),
-                  skip ? "skip" : "run", it.motion.c_str(), it.audio.empty() ? "-" : it.audio.c_str());
+                  skip ? "skip" : "run", it.motion.c_str(), song.empty() ? "-" : song.c_str());
     }
     return kExitOk;
   }
@@ -768,6 +830,24 @@ int run_batch(const BatchFlags& f) {
   return std::all_of(records.begin(), records.end(), [](const kb::ItemRecord& r) { return r.status == "ok"; })
              ? kExitOk
              : kExitInput;
+}
+
+// The library names an option by its field ("window_s: must be in (0, 1] s, got 2"); the user
+// typed the long option: "--window-s: …". A field whose option is spelt otherwise has an alias.
+std::string named_as_option(const CLI::App& command, const std::string& message) {
+  static const std::pair<std::string_view, std::string_view> kAliases[] = {
+      {"asf_path", "--asf"}, {"skip_s", "--eval-skip-s"}, {"marker_noise_m", "--noise-m"}};
+  const std::size_t colon = message.find(':');
+  if (colon == std::string::npos || colon == 0) return message;
+  const std::string field = message.substr(0, colon);
+  if (field.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos) return message;
+  std::string flag = "--" + field;
+  std::replace(flag.begin(), flag.end(), '_', '-');
+  for (const auto& [from, to] : kAliases) {
+    if (field == from) flag = to;
+  }
+  if (command.get_option_no_throw(flag) == nullptr) return message;
+  return flag + message.substr(colon);
 }
 
 }  // namespace
@@ -854,7 +934,9 @@ static int run(int argc, char** argv) {
   demo->add_option("--out", demo_out, "Output folder: input/ (the dance), results, truth.json")->required();
   demo->add_option("--tempo-bpm", demo_options.tempo_bpm, "Tempo of the song")->capture_default_str();
   demo->add_option("--duration-s", demo_options.duration_s, "Length of the dance (s)")->capture_default_str();
-  demo->add_option("--seed", demo_options.seed, "Random seed (noise, sway)")->capture_default_str();
+  demo->add_option("--seed", demo_options.seed, "Random seed (noise, sway)")
+      ->check(whole_number(0, kAnyCount, "a whole number from 0 to 2^64 − 1", "≥0"))
+      ->capture_default_str();
   demo->add_option("--noise-m", demo_options.marker_noise_m, "Marker noise, standard deviation (m)")
       ->capture_default_str();
   demo_flags.add_to(*demo, false);
@@ -879,12 +961,22 @@ static int run(int argc, char** argv) {
   StudyServeFlags study_serve_flags;
   study_serve_flags.add_to(*study_serve);
 
+  // A value CLI11 refuses reads as the library's refusals do: "keypose: bad option: --dim: …".
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    const std::string kind = e.get_name();
+    const bool value = kind == "ValidationError" || kind == "ConversionError";
+    return std::string("keypose: ") + (value ? "bad option: " : "") + e.what() +
+           "\nRun with --help for more information.\n";
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitUsage;
   }
+  // The subcommand that runs (the deepest one parsed): library messages name its options.
+  const CLI::App* running = &app;
+  while (!running->get_subcommands().empty()) running = running->get_subcommands().front();
 
   try {
     if (*analyze) return run_analyze(motion_path, out_dir, analyze_flags);
@@ -897,7 +989,7 @@ static int run(int argc, char** argv) {
     if (*study_results) return run_study_results(study_results_flags);
     if (*study_serve) return run_study_serve(study_serve_flags);
   } catch (const keypose::OptionError& e) {
-    std::fprintf(stderr, "keypose: bad option: %s\n", e.what());
+    std::fprintf(stderr, "keypose: bad option: %s\n", named_as_option(*running, e.what()).c_str());
     return kExitUsage;
   } catch (const keypose::InputError& e) {
     std::fprintf(stderr, "keypose: %s\n", e.what());

@@ -32,7 +32,9 @@ struct AnalyzeSettings {
   // Energies and pause candidates.
   std::string energy = "speed";  ///< --energy: speed | vector
   double threshold_quantile = pause::Options{}.threshold_quantile;  ///< --threshold-quantile
-  double threshold_m_s = 0.0;  ///< --threshold-m-s, m/s; > 0 replaces the quantile; 0 = unset
+  /// --threshold-m-s, m/s: 0 = unset (the quantile); any other value replaces the quantile and
+  /// must be in (0, 1000] (AnalyzeOptions::validate refuses a negative or NaN one).
+  double threshold_m_s = 0.0;
   double velocity_window_s = pause::Options{}.velocity_window_s;          ///< --velocity-window-s
   double minimum_half_window_s = pause::Options{}.minimum_half_window_s;  ///< --minimum-half-window-s
   std::string weights;         ///< --weights: marker weights file ("name,weight" lines)
