@@ -91,7 +91,7 @@ py::array_t<double, py::array::c_style> rows_of(py::handle obj, std::size_t dims
 }  // namespace
 
 void bind_stages(py::module_& m) {
-  // --- Energies and pause candidates (eqs. 1-3) ----------------------------------------------
+  // --- Energies and pause candidates (eqs. 2-3) ----------------------------------------------
   py::class_<pause::Candidate>(m, "Candidate", "A pause candidate: a local minimum of E_G or E_L below its threshold.")
       .def(py::init([](std::size_t frame, double time_s, const std::string& source, double eg, double el) {
              pause::Candidate c;
@@ -117,7 +117,7 @@ void bind_stages(py::module_& m) {
         return "<keypose.Candidate frame " + std::to_string(c.frame) + " (" + pause::to_string(c.source) + ")>";
       });
 
-  py::class_<Pauses>(m, "Pauses", "Energies E_G, E_L (eqs. 1-2) and the pause candidates (eq. 3).")
+  py::class_<Pauses>(m, "Pauses", "Energies E_G, E_L (eqs. 2-3) and the pause candidates.")
       .def_property_readonly(
           "energy_global_m_s",
           [](py::object self) {
@@ -169,8 +169,8 @@ void bind_stages(py::module_& m) {
         return Pauses{std::move(r)};
       },
       py::arg("motion"),
-      ("find_pauses(motion, **options) -> Pauses\n\nE_G, E_L (eqs. 1-2, m/s) and the pause "
-       "candidates (eq. 3) of a Motion.\n\nOptions:\n" +
+      ("find_pauses(motion, **options) -> Pauses\n\nE_G, E_L (eqs. 2-3, m/s) and the pause "
+       "candidates of a Motion.\n\nOptions:\n" +
        option_docs(static_cast<unsigned>(Group::pause)))
           .c_str());
   m.def(
@@ -395,7 +395,7 @@ void bind_stages(py::module_& m) {
       "space: \"world\" (as captured), \"relative\" (minus the body centre) or \"heading\" (root-relative, "
       "dancer's heading removed).");
 
-  py::class_<Basis>(m, "Basis", "A PCA basis fitted on chosen frames (eqs. 7-9).")
+  py::class_<Basis>(m, "Basis", "A PCA basis fitted on chosen frames (eqs. 7-8).")
       .def_static(
           "fit",
           [](const PoseFrames& poses, py::handle frames) {
@@ -480,7 +480,7 @@ void bind_stages(py::module_& m) {
             return adopt(std::move(out), {ssize(n), ssize(d)});
           },
           py::arg("poses"), py::arg("d"),
-          "P^d = W_d (P - K) (eq. 10): poses n x dims (or one pose) -> latent n x d (or d), metres.")
+          "P^d = W_d (P - K) (eq. 9): poses n x dims (or one pose) -> latent n x d (or d), metres.")
       .def(
           "reconstruct",
           [](const Basis& self, py::handle latent) {
@@ -507,7 +507,7 @@ void bind_stages(py::module_& m) {
             return adopt(std::move(out), {ssize(n), ssize(b.dims())});
           },
           py::arg("latent"),
-          "P^l = K + W_d^T P^d (eq. 11): latent n x d (or d values) -> poses n x dims, metres.");
+          "P^l = K + W_d^T P^d (eq. 10): latent n x d (or d values) -> poses n x dims, metres.");
 
   py::class_<BasisResult>(m, "BasisResult", "One evaluated basis: its frames, rho(1..5), errors (eq. 12), latent trajectory.")
       .def_property_readonly("name", [](const BasisResult& b) { return b.result->name; },
@@ -553,7 +553,7 @@ void bind_stages(py::module_& m) {
             const std::size_t frames = b.dim > 0 ? b.latent.size() / b.dim : 0;
             return view(b.latent.data(), {ssize(frames), ssize(b.dim)}, self);
           },
-          "frames x dim: P^d(t) of every frame (eq. 10), metres (read-only view)")
+          "frames x dim: P^d(t) of every frame (eq. 9), metres (read-only view)")
       .def_property_readonly(
           "reconstruction_m",
           [](py::object self) -> py::object {

@@ -502,8 +502,8 @@ std::vector<std::size_t> uniform_frames(const motion::Clip& clip, std::size_t m)
 
 namespace {
 
-// One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 10), and the squares of
-// P^l − P = W_dᵀ P^d − c (eq. 11 minus the pose), coordinate by coordinate, into sq (all that
+// One pose P against a basis: c = P − K̄, P^d = W_d c (eq. 9), and the squares of
+// P^l − P = W_dᵀ P^d − c (eq. 10 minus the pose), coordinate by coordinate, into sq (all that
 // the errors need of it). The d dot products share one pass over c, eight partial sums each
 // (D = the dimension when it is small enough to unroll, 0 for any d), then added pairwise: a
 // fixed order, the same numbers on every machine.

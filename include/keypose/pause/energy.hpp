@@ -1,9 +1,9 @@
-// Motion energy and pause candidates (paper section 2.1, eqs. 1–3).
+// Motion energy and pause candidates (paper section 2.1, eqs. 2–3).
 //
 //   v_i(t)  velocity of marker i: smoothed derivative (Savitzky–Golay, see marker_velocities)
-//   E_G(t)  global energy, eq. 1
-//   E_L(t)  local energy, eq. 2, with v_c(t) the velocity of the body centre
-//   candidates: local minima of E_G or E_L below a threshold (eq. 3)
+//   E_G(t)  global energy, eq. 2
+//   E_L(t)  local energy, eq. 3, with v_c(t) the velocity of the body centre
+//   candidates: local minima of E_G or E_L below a threshold (the text of section 2.1)
 #pragma once
 
 #include <cstddef>
@@ -27,7 +27,8 @@ const char* to_string(EnergyForm form) noexcept;
 
 /// How the threshold below which a local minimum becomes a candidate is set.
 enum class ThresholdMode {
-  /// The `threshold_quantile` quantile of the function's own values over valid frames (default).
+  /// The `threshold_quantile` quantile of the function's own values over the frames where it is
+  /// defined (finite: not within h frames of an end or of an invalid frame) (default).
   relative,
   /// A fixed speed, `threshold_m_s`, for both functions.
   absolute,
@@ -90,7 +91,7 @@ struct Result {
 /// NaN where the window leaves the clip or touches an invalid frame.
 std::vector<double> marker_velocities(const motion::Clip& clip, std::size_t half_window_frames);
 
-/// Computes E_G, E_L (eqs. 1–2) and the pause candidates (eq. 3).
+/// Computes E_G, E_L (eqs. 2–3) and the pause candidates.
 Result find_pauses(const motion::Clip& clip, const Options& options = {});
 
 /// Local minima of `values`: value[t] ≤ threshold, value[t] < every value in [t−h, t) and

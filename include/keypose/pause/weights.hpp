@@ -1,4 +1,4 @@
-// Per-marker weights w_i of the energies (eqs. 1–2) from a small text file.
+// Per-marker weights w_i of the energies (eqs. 2–3) from a small text file.
 #pragma once
 
 #include <string>

@@ -2,10 +2,10 @@
 //
 //   P(t)     pose vector: the 3N marker coordinates of frame t in the chosen pose space (eq. 5)
 //   K̄        mean of the basis frames (eq. 7 writes a sum; it means the mean)
-//   W_d      top-d eigenvectors of the basis frames' covariance (eqs. 8–9)
-//   P^d(t)   = W_d (P(t) − K̄)                 projection (eq. 10)
-//   P^l(t)   = K̄ + W_dᵀ P^d(t)                reconstruction (eq. 11)
-//   ρ(d)     = Σ_{i≤d} λ_i / Σ_i λ_i           cumulative contribution ratio
+//   W_d      top-d eigenvectors of the basis frames' covariance (eq. 8)
+//   P^d(t)   = W_d (P(t) − K̄)                 projection (eq. 9)
+//   P^l(t)   = K̄ + W_dᵀ P^d(t)                reconstruction (eq. 10)
+//   ρ(d)     = Σ_{i≤d} λ_i / Σ_i λ_i           cumulative contribution ratio (eq. 11)
 //   d'       = Σ_t ‖P^l(t) − P(t)‖             reconstruction error (eq. 12)
 #pragma once
 
