@@ -80,7 +80,7 @@ std::string format_name(int format) {
 // which prints its resync notes on stderr when the file is not MPEG audio, and which compensates
 // the codec's delay only when the first frame is a Xing/Info header stating it (LAME's tag).
 
-constexpr std::size_t kMpegSearchBytes = 64 * 1024;  // where the first frame must begin (after ID3)
+constexpr std::size_t kMpegSearchBytes = std::size_t{64} << 10;  // where the first frame must begin (after ID3)
 
 struct MpegFrame {
   int version = 0;  // 1 (MPEG-1), 2 (MPEG-2), 25 (MPEG-2.5)
