@@ -1,8 +1,10 @@
 #include "keypose/pipeline/settings.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string_view>
 
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/pause/weights.hpp"
 
@@ -59,6 +61,10 @@ AnalyzeOptions AnalyzeSettings::options() const {
     if (!weights.empty()) throw OptionError("--weights-preset: excludes --weights (give one of them)");
   }
 
+  if (!(std::isfinite(default_weight) && default_weight >= 0.0)) {
+    // Checked even without --weights: a weight that could never be used is a mistake all the same.
+    throw OptionError("default_weight: must be a finite weight ≥ 0, got " + detail::to_text(default_weight));
+  }
   AnalyzeOptions o;
   o.audio_path = audio;
   o.audio_offset_s = audio_offset_s;

@@ -100,6 +100,9 @@ TEST_F(MessagesCli, LibraryRangesNameTheLongOption) {
       {"beats " + q(dance() / "audio.wav") + " --eval " + q(tmp / "song.beats") + " --eval-skip-s -1",
        "bad option: --eval-skip-s: must be finite and ≥ 0 s, got -1"},
       {"demo --out " + q(tmp / "d") + " --tempo-bpm 1", "bad option: --tempo-bpm: must be in [60, 200], got 1"},
+      // Found trying the fixes: a negative --default-weight was accepted (and ignored without --weights).
+      {"analyze " + q(dance()) + " --out " + q(tmp / "o") + " --default-weight -1",
+       "bad option: --default-weight: must be a finite weight ≥ 0, got -1"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);
