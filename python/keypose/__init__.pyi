@@ -87,7 +87,11 @@ class Motion:
     @property
     def valid_frames(self) -> int: ...
     @property
-    def duration_s(self) -> float: ...
+    def duration_s(self) -> float:
+        """Length of the take, frames / rate_hz, s."""
+    @property
+    def last_frame_s(self) -> float:
+        """Time of the last frame, (frames - 1) / rate_hz, s."""
     @property
     def source(self) -> str: ...
     @property
@@ -175,12 +179,12 @@ class Pauses:
     def warnings(self) -> list[str]: ...
 
 def find_pauses(motion: Motion, *, energy: Literal["speed", "vector"] = "speed",
-                threshold_quantile: float = 0.5, threshold_m_s: float = 0.0,
+                threshold_quantile: float = 0.5, threshold_m_s: float | None = None,
                 velocity_window_s: float = 0.2, minimum_half_window_s: float = 0.1,
                 weights: PathLike | Sequence[float] | None = None,
                 weights_preset: Literal["uniform", "extremities"] | None = None,
                 default_weight: float = 1.0) -> Pauses:
-    """E_G, E_L (eqs. 1-2, m/s) and the pause candidates (eq. 3)."""
+    """E_G, E_L (eqs. 2-3, m/s) and the pause candidates."""
 
 def marker_velocities(motion: Motion, half_window_frames: int) -> FloatArray:
     """Marker velocities, frames x markers x 3, m/s."""
@@ -285,6 +289,9 @@ class Basis:
     @property
     def fitted_frames(self) -> int: ...
     @property
+    def rank(self) -> int:
+        """Components the fitted frames determine (at most fitted_frames - 1)."""
+    @property
     def mean(self) -> FloatArray: ...
     @property
     def eigenvalues_m2(self) -> FloatArray: ...
@@ -313,7 +320,10 @@ class BasisResult:
     @property
     def error_frames(self) -> int: ...
     @property
-    def dim(self) -> int: ...
+    def dim(self) -> int:
+        """The dimension evaluated: the one asked, at most the basis's rank."""
+    @property
+    def rank(self) -> int: ...
     @property
     def latent(self) -> FloatArray:
         """frames x dim, metres."""
@@ -391,7 +401,7 @@ def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
             gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
             lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",
             energy: Literal["speed", "vector"] = "speed", threshold_quantile: float = 0.5,
-            threshold_m_s: float = 0.0, velocity_window_s: float = 0.2,
+            threshold_m_s: float | None = None, velocity_window_s: float = 0.2,
             minimum_half_window_s: float = 0.1, weights: PathLike | Sequence[float] | None = None,
             weights_preset: Literal["uniform", "extremities"] | None = None,
             default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,
@@ -409,7 +419,7 @@ def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
              gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
              lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "",
              energy: Literal["speed", "vector"] = "speed", threshold_quantile: float = 0.5,
-             threshold_m_s: float = 0.0, velocity_window_s: float = 0.2,
+             threshold_m_s: float | None = None, velocity_window_s: float = 0.2,
              minimum_half_window_s: float = 0.1, weights: PathLike | Sequence[float] | None = None,
              weights_preset: Literal["uniform", "extremities"] | None = None,
              default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,

@@ -52,6 +52,13 @@ py::array_t<float, py::array::c_style> mono_of(py::handle signal) {
   if (a.ndim() != 2) throw py::value_error("signal: expected samples or samples x channels, got " +
                                            std::to_string(a.ndim()) + " dimensions");
   const py::ssize_t n = a.shape(0), ch = a.shape(1);
+  if (n == 0) throw py::value_error("signal: no samples (shape 0 x " + std::to_string(ch) + ")");
+  if (ch > n || ch == 0) {
+    // (2, N) is channels first: read as samples x channels it would be 2 samples of N channels.
+    throw py::value_error("signal: expected samples x channels, got shape " + std::to_string(n) + " x " +
+                          std::to_string(ch) + (ch > n ? " (more channels than samples: channels first? pass "
+                                                         "signal.T)" : " (no channel)"));
+  }
   py::array_t<float> mono(n);
   auto r = a.unchecked<2>();
   auto w = mono.mutable_unchecked<1>();
@@ -84,7 +91,7 @@ py::array_t<double, py::array::c_style> rows_of(py::handle obj, std::size_t dims
 }  // namespace
 
 void bind_stages(py::module_& m) {
-  // --- Energies and pause candidates (eqs. 1-3) ----------------------------------------------
+  // --- Energies and pause candidates (eqs. 2-3) ----------------------------------------------
   py::class_<pause::Candidate>(m, "Candidate", "A pause candidate: a local minimum of E_G or E_L below its threshold.")
       .def(py::init([](std::size_t frame, double time_s, const std::string& source, double eg, double el) {
              pause::Candidate c;
@@ -110,7 +117,7 @@ void bind_stages(py::module_& m) {
         return "<keypose.Candidate frame " + std::to_string(c.frame) + " (" + pause::to_string(c.source) + ")>";
       });
 
-  py::class_<Pauses>(m, "Pauses", "Energies E_G, E_L (eqs. 1-2) and the pause candidates (eq. 3).")
+  py::class_<Pauses>(m, "Pauses", "Energies E_G, E_L (eqs. 2-3) and the pause candidates.")
       .def_property_readonly(
           "energy_global_m_s",
           [](py::object self) {
@@ -162,8 +169,8 @@ void bind_stages(py::module_& m) {
         return Pauses{std::move(r)};
       },
       py::arg("motion"),
-      ("find_pauses(motion, **options) -> Pauses\n\nE_G, E_L (eqs. 1-2, m/s) and the pause "
-       "candidates (eq. 3) of a Motion.\n\nOptions:\n" +
+      ("find_pauses(motion, **options) -> Pauses\n\nE_G, E_L (eqs. 2-3, m/s) and the pause "
+       "candidates of a Motion.\n\nOptions:\n" +
        option_docs(static_cast<unsigned>(Group::pause)))
           .c_str());
   m.def(
@@ -388,7 +395,7 @@ void bind_stages(py::module_& m) {
       "space: \"world\" (as captured), \"relative\" (minus the body centre) or \"heading\" (root-relative, "
       "dancer's heading removed).");
 
-  py::class_<Basis>(m, "Basis", "A PCA basis fitted on chosen frames (eqs. 7-9).")
+  py::class_<Basis>(m, "Basis", "A PCA basis fitted on chosen frames (eqs. 7-8).")
       .def_static(
           "fit",
           [](const PoseFrames& poses, py::handle frames) {
@@ -410,6 +417,8 @@ void bind_stages(py::module_& m) {
           "Fits the basis on rows `frames` of a PoseFrames (at least 2). Raises InputError otherwise.")
       .def_property_readonly("dims", [](const Basis& b) { return b.basis->dims(); })
       .def_property_readonly("fitted_frames", [](const Basis& b) { return b.basis->fitted_frames(); })
+      .def_property_readonly("rank", [](const Basis& b) { return b.basis->rank(); },
+                             "components the fitted frames determine (at most fitted_frames - 1)")
       .def_property_readonly(
           "mean",
           [](py::object self) {
@@ -471,7 +480,7 @@ void bind_stages(py::module_& m) {
             return adopt(std::move(out), {ssize(n), ssize(d)});
           },
           py::arg("poses"), py::arg("d"),
-          "P^d = W_d (P - K) (eq. 10): poses n x dims (or one pose) -> latent n x d (or d), metres.")
+          "P^d = W_d (P - K) (eq. 9): poses n x dims (or one pose) -> latent n x d (or d), metres.")
       .def(
           "reconstruct",
           [](const Basis& self, py::handle latent) {
@@ -498,7 +507,7 @@ void bind_stages(py::module_& m) {
             return adopt(std::move(out), {ssize(n), ssize(b.dims())});
           },
           py::arg("latent"),
-          "P^l = K + W_d^T P^d (eq. 11): latent n x d (or d values) -> poses n x dims, metres.");
+          "P^l = K + W_d^T P^d (eq. 10): latent n x d (or d values) -> poses n x dims, metres.");
 
   py::class_<BasisResult>(m, "BasisResult", "One evaluated basis: its frames, rho(1..5), errors (eq. 12), latent trajectory.")
       .def_property_readonly("name", [](const BasisResult& b) { return b.result->name; },
@@ -533,7 +542,10 @@ void bind_stages(py::module_& m) {
                              "the same over keypose frames, metres")
       .def_property_readonly("error_frames", [](const BasisResult& b) { return b.result->errors.frames; },
                              "valid frames summed")
-      .def_property_readonly("dim", [](const BasisResult& b) { return b.result->dim; })
+      .def_property_readonly("dim", [](const BasisResult& b) { return b.result->dim; },
+                             "the dimension evaluated: the one asked, at most the basis's rank")
+      .def_property_readonly("rank", [](const BasisResult& b) { return b.result->rank; },
+                             "components the basis's frames determine")
       .def_property_readonly(
           "latent",
           [](py::object self) {
@@ -541,7 +553,7 @@ void bind_stages(py::module_& m) {
             const std::size_t frames = b.dim > 0 ? b.latent.size() / b.dim : 0;
             return view(b.latent.data(), {ssize(frames), ssize(b.dim)}, self);
           },
-          "frames x dim: P^d(t) of every frame (eq. 10), metres (read-only view)")
+          "frames x dim: P^d(t) of every frame (eq. 9), metres (read-only view)")
       .def_property_readonly(
           "reconstruction_m",
           [](py::object self) -> py::object {
@@ -628,6 +640,12 @@ void bind_stages(py::module_& m) {
           py::gil_scoped_release release;
           r = std::make_shared<const reduce::BasisResult>(
               reduce::evaluate(*mo.clip, *poses.poses, *basis.basis, name, std::move(f), dim, k, true));
+        }
+        if (r->dim < dim) {
+          const std::string text = "evaluate: dim " + std::to_string(dim) + " is beyond the basis's rank " +
+                                   std::to_string(r->dim) + " (the components beyond it are the eigen-solver's "
+                                   "choice): evaluated at dim " + std::to_string(r->dim);
+          if (PyErr_WarnEx(PyExc_UserWarning, text.c_str(), 1) != 0) throw py::error_already_set();
         }
         return BasisResult{std::move(r), mo.clip->markers()};
       },

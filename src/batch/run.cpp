@@ -183,7 +183,9 @@ void fill_from(ItemRecord& r, const pipeline::AnalyzeResult& a) {
   r.tempo_bpm = a.beats.tempo_bpm;
   r.beats = a.beats_motion_s.size();
   r.keyposes = a.keyposes.keyposes.size();
-  r.dim = a.reduction.dim;
+  // The dimension the keypose and uniform bases were compared at (below the one asked when the
+  // keyposes determine fewer components: the errors and their ratio are at this one).
+  r.dim = a.reduction.keypose ? a.reduction.keypose->dim : a.reduction.dim;
   r.warnings = a.warnings.size();
   r.tempo_music_bpm = a.level.tempo_music_bpm;
   r.rate_hz = a.clip.rate_hz();
@@ -512,9 +514,15 @@ std::vector<ItemRecord> run(const std::vector<Item>& items, const RunOptions& op
 std::vector<ItemRecord> collect(const std::vector<std::string>& dirs) {
   std::vector<ItemRecord> records;
   std::map<std::string, std::string> where;
+  std::map<fs::path, std::string> given;  // each folder once, however it is spelt
   for (const auto& d : dirs) {
     std::error_code ec;
     if (!fs::is_directory(d, ec)) throw InputError(d + ": not a folder");
+    const fs::path canonical = fs::weakly_canonical(fs::path(d), ec);
+    const auto [first, new_folder] = given.emplace(ec ? fs::path(d).lexically_normal() : canonical, d);
+    if (!new_folder) {
+      throw OptionError("merge: " + d + " is given twice" + (first->second == d ? "" : " (also as " + first->second + ")"));
+    }
     std::vector<fs::path> subs;
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec)) {
       const std::string n = it->path().filename().string();

@@ -55,7 +55,7 @@ Evidence keypose_evidence(const motion::Clip& clip, std::span<const double> beat
   }
   e.chance_share = valid > 0 ? static_cast<double>(valid_covered) / static_cast<double>(valid) : 0.0;
 
-  const double end_s = clip.duration_s();
+  const double end_s = clip.last_frame_s();  // the selection's span (beats after it fall on no frame)
   for (double b : beats_s) {
     if (!std::isfinite(b) || b < 0.0 || b > end_s) continue;
     const auto frame =

@@ -119,6 +119,10 @@ void PrepareOptions::validate() const {
 }
 
 double Clip::duration_s() const noexcept {
+  return frames_ == 0 ? 0.0 : static_cast<double>(frames_) / rate_hz_;
+}
+
+double Clip::last_frame_s() const noexcept {
   return frames_ == 0 ? 0.0 : static_cast<double>(frames_ - 1) / rate_hz_;
 }
 
@@ -320,8 +324,9 @@ std::vector<std::string> drop_unseen_points(RawMotion& raw) {
       raw.heading_pair = std::array<std::size_t, 2>{new_index[l], new_index[r]};
     }
   }
-  raw.warnings.push_back(std::to_string(dropped.size()) +
-                         " points are never seen in any frame and are dropped: " + join(dropped));
+  raw.warnings.push_back(::keypose::detail::count_of(dropped.size(), "point") +
+                         (dropped.size() == 1 ? " is" : " are") +
+                         " never seen in any frame and dropped: " + join(dropped));
   return dropped;
 }
 
@@ -354,9 +359,10 @@ std::size_t require_point(const RawMotion& raw, const std::vector<std::string>& 
   throw OptionError(what);
 }
 
-// Chooses the file axis to rotate onto +y. Returns it and whether it was detected.
+// Chooses the file axis to rotate onto +y. Returns it and whether it was detected. `positions`
+// are in the raw motion's unit times `metres_per_unit` metres.
 std::pair<UpAxis, bool> choose_up_axis(const RawMotion& raw, const std::vector<double>& positions,
-                                       const PrepareOptions& options,
+                                       double metres_per_unit, const PrepareOptions& options,
                                        std::vector<std::string>& warnings) {
   if (options.up_axis) return {*options.up_axis, false};
   const UpAxis file = raw.up_axis;
@@ -396,14 +402,36 @@ std::pair<UpAxis, bool> choose_up_axis(const RawMotion& raw, const std::vector<d
     }
   }
 
+  // An axis the file states is overridden only by a whole body: a long axis at least as long as
+  // a standing person is tall. A lower body, an upper body or the hands alone are shorter than
+  // that, and their ends say nothing sure about the floor (a foot's virtual points jitter more
+  // than the pelvis; a hand is not a foot).
+  const double long_extent_m =
+      ev.long_axis ? ev.median_extent[*ev.long_axis] * metres_per_unit : 0.0;
+  const bool whole_body = long_extent_m >= detail::kUpAxisWholeBodyHeight_m;
+  const std::string not_a_body =
+      "the points span " + format_number(long_extent_m, 2) + " m along it, less than a whole body's " +
+      format_number(detail::kUpAxisWholeBodyHeight_m) + " m";
   if (ev.up) {
     if (*ev.up != file) {
+      if (raw.up_axis_stated && !whole_body) {
+        warnings.push_back("up axis: " + file_says + "; the data suggests " + to_string(*ev.up) +
+                           " up (" + evidence + "), but " + not_a_body + ": using " +
+                           to_string(file) + " (set the up axis to override)");
+        return {file, false};
+      }
       warnings.push_back("up axis: " + file_says + ", but the data shows " + to_string(*ev.up) +
                          " up (" + evidence + "): using " + to_string(*ev.up) +
                          " (set the up axis to override)");
       return {*ev.up, true};
     }
     return {file, !raw.up_axis_stated};
+  }
+  if (ev.long_axis && *ev.long_axis != detail::axis_index(file) && raw.up_axis_stated) {
+    // A long axis without a sign never overrides what the file states.
+    warnings.push_back("up axis: " + file_says + "; " + evidence + ", but " + no_sign + ": using " +
+                       to_string(file) + " (set the up axis to override)");
+    return {file, false};
   }
   if (ev.long_axis && *ev.long_axis != detail::axis_index(file)) {
     const UpAxis guess = detail::make_up_axis(*ev.long_axis, true);
@@ -508,7 +536,7 @@ UpAxis choose_up_axis(const RawMotion& raw, std::optional<UpAxis> option,
                       std::vector<std::string>& warnings) {
   PrepareOptions options;
   options.up_axis = option;
-  return choose_up_axis(raw, raw.positions, options, warnings).first;
+  return choose_up_axis(raw, raw.positions, metres_per(raw.unit), options, warnings).first;
 }
 
 void turn_to_y_up(RawMotion& raw, UpAxis up) noexcept {
@@ -571,21 +599,21 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   const GapSummary gaps = fill_all_gaps(pos, raw.frames, points, max_run, options.gap_fill);
   clip.filled_samples_ = gaps.filled_samples;
   if (gaps.filled_gaps > 0) {
-    raw.warnings.push_back(std::to_string(gaps.filled_gaps) + " gaps (" +
-                           std::to_string(gaps.filled_samples) + " samples) of at most " +
+    raw.warnings.push_back(::keypose::detail::count_of(gaps.filled_gaps, "gap") + " (" +
+                           ::keypose::detail::count_of(gaps.filled_samples, "sample") + ") of at most " +
                            format_number(options.max_gap_s) + " s filled (" +
                            to_string(options.gap_fill) + ")");
   }
   if (gaps.left_gaps > 0) {
     raw.warnings.push_back(
-        std::to_string(gaps.left_gaps) + " gaps (" + std::to_string(gaps.left_samples) +
-        " samples) stay missing: " +
+        ::keypose::detail::count_of(gaps.left_gaps, "gap") + " (" + ::keypose::detail::count_of(gaps.left_samples, "sample") +
+        (gaps.left_gaps == 1 ? ") stays" : ") stay") + " missing: " +
         (options.gap_fill == GapFill::none
              ? std::string("gap filling is off")
              : "longer than " + format_number(options.max_gap_s) + " s or at an end of the take"));
   }
 
-  const auto [up, detected] = choose_up_axis(raw, pos, options, raw.warnings);
+  const auto [up, detected] = choose_up_axis(raw, pos, 1.0, options, raw.warnings);
   clip.up_axis_ = up;
   clip.up_axis_detected_ = detected;
   detail::rotate_to_y_up(pos, up);
@@ -603,11 +631,26 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   clip.centre_markers_ = std::move(body.centre);
   clip.heading_pair_ = body.heading;
 
+  // The reader's own flags (a stream frozen on its own) count by the same rule: a run of at least
+  // frozen_min_frames flagged frames (the reader flags every frame of a run, the first included).
+  std::vector<std::uint8_t> reader_frozen(clip.frames_, 0);
+  if (!raw.reader_frozen.empty() && options.frozen_min_frames != 0) {
+    for (std::size_t f = 0; f < clip.frames_;) {
+      if (raw.reader_frozen[f] == 0) {
+        ++f;
+        continue;
+      }
+      std::size_t end = f;
+      while (end < clip.frames_ && raw.reader_frozen[end] != 0) ++end;
+      if (end - f >= options.frozen_min_frames) std::fill(reader_frozen.begin() + static_cast<std::ptrdiff_t>(f),
+                                                          reader_frozen.begin() + static_cast<std::ptrdiff_t>(end), 1);
+      f = end;
+    }
+  }
   clip.status_.assign(clip.frames_, FrameStatus::valid);
   std::size_t frozen_count = 0, missing_count = 0;
   for (std::size_t f = 0; f < clip.frames_; ++f) {
-    const bool reader_says = !raw.reader_frozen.empty() && raw.reader_frozen[f] != 0 &&
-                             options.frozen_min_frames != 0;
+    const bool reader_says = reader_frozen[f] != 0;
     if (frozen[f] != 0 || reader_says) {
       clip.status_[f] = FrameStatus::frozen;
       ++frozen_count;
@@ -624,12 +667,12 @@ Clip prepare(RawMotion raw, const PrepareOptions& options) {
   }
   clip.valid_frames_ = clip.frames_ - frozen_count - missing_count;
   if (frozen_count > 0) {
-    raw.warnings.push_back(std::to_string(frozen_count) +
-                           " frames are part of frozen (bit-identical) runs and are not used");
+    raw.warnings.push_back(::keypose::detail::count_of(frozen_count, "frame") + (frozen_count == 1 ? " is" : " are") +
+                           " part of frozen (bit-identical) runs and not used");
   }
   if (missing_count > 0) {
-    raw.warnings.push_back(std::to_string(missing_count) +
-                           " frames have missing coordinates and are not used");
+    raw.warnings.push_back(::keypose::detail::count_of(missing_count, "frame") + (missing_count == 1 ? " has" : " have") +
+                           " missing coordinates and " + (missing_count == 1 ? "is" : "are") + " not used");
   }
   clip.positions_m_ = std::move(pos);
   clip.names_ = std::move(raw.names);

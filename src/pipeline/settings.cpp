@@ -1,8 +1,10 @@
 #include "keypose/pipeline/settings.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string_view>
 
+#include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/pause/weights.hpp"
 
@@ -63,6 +65,10 @@ AnalyzeOptions AnalyzeSettings::options() const {
     if (!weights.empty()) throw OptionError("--weights-preset: excludes --weights (give one of them)");
   }
 
+  if (!(std::isfinite(default_weight) && default_weight >= 0.0)) {
+    // Checked even without --weights: a weight that could never be used is a mistake all the same.
+    throw OptionError("default_weight: must be a finite weight ≥ 0, got " + detail::to_text(default_weight));
+  }
   AnalyzeOptions o;
   o.audio_path = audio;
   o.audio_offset_s = audio_offset_s;
@@ -81,7 +87,7 @@ AnalyzeOptions AnalyzeSettings::options() const {
   if (constant_tempo) o.beat.mode = beat::TempoMode::constant;
   o.pause.form = energy == "vector" ? pause::EnergyForm::vector_sum : pause::EnergyForm::speed_sum;
   o.pause.threshold_quantile = threshold_quantile;
-  if (threshold_m_s > 0.0) {
+  if (threshold_m_s != 0.0) {  // 0 = unset; a negative or NaN speed is refused by validate()
     o.pause.threshold_mode = pause::ThresholdMode::absolute;
     o.pause.threshold_m_s = threshold_m_s;
   }

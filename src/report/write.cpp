@@ -151,6 +151,8 @@ ordered_json basis_json(const reduce::BasisResult* b) {
   return ordered_json{
       {"frames", b->frames.size()},
       {"frames_used", b->frames},
+      {"dim", b->dim},
+      {"rank", b->rank},
       {"contribution", contribution},
       {"error_total_m", num(b->errors.error_total_m)},
       {"mean_marker_error_m", num(b->errors.mean_marker_error_m)},
@@ -239,6 +241,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
             {"span_start_s", num(clip.time_base().span_start_s)},
             {"span_end_s", num(clip.time_base().span_end_s)}}},
           {"duration_s", num(clip.duration_s())},
+          {"last_frame_s", num(clip.last_frame_s())},
           {"file_units", motion::to_string(clip.source_unit())},
           {"file_up_axis", motion::to_string(clip.source_up_axis())},
           {"up_axis", motion::to_string(clip.up_axis())},

@@ -94,10 +94,12 @@ struct RawMotion {
   /// Format-specific facts for `keypose info` (e.g. {"processor", "DEC"}, {"storage", "int16"}).
   std::vector<std::pair<std::string, std::string>> facts;
   /// Per frame, 1 where the reader itself saw a frozen stream (e.g. a root track that repeats
-  /// bit for bit while the rest moves). Empty means "none seen". prepare() adds its own check.
+  /// bit for bit while the rest moves), every frame of such a run flagged. Empty means "none
+  /// seen". prepare() adds its own check, and counts a run of these flags only when it is at
+  /// least PrepareOptions::frozen_min_frames long (none when that is 0).
   std::vector<std::uint8_t> reader_frozen;
   std::vector<Bone> bones;                  ///< optional
-  std::vector<std::size_t> centre_points;   ///< body centre = mean of these points (eq. 2's v_c)
+  std::vector<std::size_t> centre_points;   ///< body centre = mean of these points (eq. 3's v_c)
   /// (left, right) points across the hips whose horizontal direction gives the heading.
   std::optional<std::array<std::size_t, 2>> heading_pair;
   double audio_offset_s = 0.0;   ///< time in the song at which frame 0 plays
@@ -120,7 +122,8 @@ struct PrepareOptions {
   /// A run of at least this many consecutive bit-identical frames is a frozen capture and is
   /// marked invalid. 2 (one exact repeat) by default: real capture noise never repeats every
   /// coordinate of every point bit for bit. 0 disables the check. Range 0 or ≥ 2. Judged on the
-  /// data as stored, before any gap filling or filtering.
+  /// data as stored, before any gap filling or filtering; the reader's flags (reader_frozen) by
+  /// the same length.
   std::size_t frozen_min_frames = 2;
   /// The file's up axis, overriding what it says and what the data shows. Unset (default): the
   /// axis the file states, unless it states none or the data contradicts it (the body's long
@@ -174,7 +177,12 @@ class Clip {
   const TimeBase& time_base() const noexcept { return time_base_; }
   std::size_t frames() const noexcept { return frames_; }
   std::size_t markers() const noexcept { return markers_; }
+  /// The length of the take, frames / rate (each frame stands for 1 / rate): what summary.csv,
+  /// result.json and `keypose info` call duration_s. 0 without frames.
   double duration_s() const noexcept;
+  /// The time of the last frame, (frames − 1) / rate: the end of the motion's time line (a beat
+  /// after it falls on no frame). 0 without frames.
+  double last_frame_s() const noexcept;
   double time_s(std::size_t frame) const noexcept { return static_cast<double>(frame) / rate_hz_; }
 
   /// frames × markers × 3, metres, y up.
@@ -257,8 +265,9 @@ Clip prepare(RawMotion raw, const PrepareOptions& options = {});
 Clip restamped(Clip clip, double rate_hz, double audio_offset_s, std::string rule);
 
 /// The file axis that points up, as prepare() chooses it: `option` when given, else the file's
-/// unless it states none or the data contradicts it (then the detected one). Warnings (an
-/// override, a guessed sign) are appended to `warnings`.
+/// unless it states none (then the detected one) or a whole body contradicts it (a long axis of
+/// ≥ 1.2 m with a clear sign; docs/formats.md, "Up axis from the data"). Warnings (an override, a
+/// guessed sign, a contradiction too weak to act on) are appended to `warnings`.
 UpAxis choose_up_axis(const RawMotion& raw, std::optional<UpAxis> option,
                       std::vector<std::string>& warnings);
 
