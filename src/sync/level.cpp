@@ -170,9 +170,9 @@ LevelChoice choose_level(const motion::Clip& clip, const pause::Result& pauses,
     for (double b : l.beats_s) m.push_back(alignment.motion_time_s(b));
     l.evidence = keypose::keypose_evidence(clip, m, pauses.candidates, options.keypose_window_s);
     const detail::Grid g(l.beats_s);
-    for (int k = 1; k <= 4; ++k) {
-      const Lock lock = detail::energy_lock(signal, g, alignment, k);
-      if (k == 1 || lock.p_value < l.lock.p_value) l.lock = lock;
+    const auto locks = detail::energy_locks(signal, g, alignment);
+    for (std::size_t k = 0; k < locks.size(); ++k) {
+      if (k == 0 || locks[k].p_value < l.lock.p_value) l.lock = locks[k];
     }
   }
   if (out.levels.size() == 1) {

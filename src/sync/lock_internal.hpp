@@ -1,7 +1,9 @@
 // The energy lock of sync.hpp, shared by the sync and the beat level.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
 #include <string>
 
@@ -10,8 +12,16 @@
 
 namespace keypose::sync::detail {
 
-/// The lock of the motion energy to cycles of `beats_per_cycle` beats of `grid`, over motion
-/// times [t_lo, t_hi) (sync.hpp, "energy lock").
+/// Cycle lengths the locks are measured at: 1 (the beat) to 4 beats.
+inline constexpr std::size_t kCycles = 4;
+
+/// The locks of the motion energy to cycles of 1 … kCycles beats of `grid`, over motion times
+/// [t_lo, t_hi) (sync.hpp, "energy lock"), in one pass over the frames.
+std::array<Lock, kCycles> energy_locks(const MotionSignal& motion, const Grid& grid,
+                                       const Alignment& alignment, double t_lo = -INFINITY,
+                                       double t_hi = INFINITY);
+
+/// One of them: the lock to cycles of `beats_per_cycle` (1 … kCycles) beats.
 Lock energy_lock(const MotionSignal& motion, const Grid& grid, const Alignment& alignment,
                  int beats_per_cycle, double t_lo = -INFINITY, double t_hi = INFINITY);
 

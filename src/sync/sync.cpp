@@ -1,6 +1,8 @@
 #include "keypose/sync/sync.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cassert>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -28,13 +30,14 @@ constexpr double kMinCycleCoverage = 0.75;
 /// The ratio grid's step: the phase of the last cycle moves by a tenth of a cycle per step.
 constexpr double kStepCycles = 0.1;
 /// The energy's grid is coarser: its lock falls off over half a cycle of drift (its peak is as
-/// wide as the whole take's phase moving by a cycle), a quarter cycle per step samples it twice
-/// within that, and the golden section finds the top.
-constexpr double kEnergyStepCycles = 0.25;
+/// wide as the whole take's phase moving by a cycle); half a beat's drift per step puts a grid
+/// point within a quarter of a beat's of the peak (and every bar length is sampled more finely),
+/// and the golden section over ± one step finds the top.
+constexpr double kEnergyStepCycles = 0.5;
 /// The longest ratio grid (an hour-long take at ±10 %: steps are then coarser).
 constexpr std::size_t kMaxGridSteps = 20001;
 /// Golden-section iterations of the refinement (the bracket shrinks by 0.618 each).
-constexpr int kRefineIterations = 40;
+constexpr int kRefineIterations = 24;
 
 using detail::energy_lock;
 using detail::p_text;
@@ -88,27 +91,18 @@ double pause_resultant(std::span<const double> times, const Grid& grid, const Al
   return n > 0 ? std::hypot(c, s) / static_cast<double>(n) : 0.0;
 }
 
-/// Maximises f(ratio) over [1 − drift, 1 + drift] on a grid of `step`, then by golden section
-/// around the best grid point. Returns {ratio, value, at_bound}.
+/// Refines the maximum of f(ratio) by golden section over [centre − h, centre + h] (within
+/// 1 ± drift), where `centre` is the best point of a grid of step h. Returns {ratio, value,
+/// at_bound}: the grid point when the bracket's interior is lower; at_bound when the result lies
+/// within half a step of 1 ± drift.
 template <class F>
-std::tuple<double, double, bool> maximise_ratio(F&& f, double drift, double step) {
-  if (!(drift > 0.0)) return {1.0, f(1.0), false};
+std::tuple<double, double, bool> refine_ratio(F&& f, double centre, double h, double drift) {
   const double lo = 1.0 - drift;
   const double hi = 1.0 + drift;
-  auto steps = static_cast<std::size_t>(std::ceil(2.0 * drift / step));
-  steps = std::clamp<std::size_t>(steps, 2, kMaxGridSteps - 1);
-  const double h = (hi - lo) / static_cast<double>(steps);
-  std::size_t best = 0;
-  double best_value = -INFINITY;
-  for (std::size_t i = 0; i <= steps; ++i) {
-    const double value = f(lo + h * static_cast<double>(i));
-    if (value > best_value) {
-      best_value = value;
-      best = i;
-    }
-  }
-  double a = std::max(lo, lo + h * (static_cast<double>(best) - 1.0));
-  double b = std::min(hi, lo + h * (static_cast<double>(best) + 1.0));
+  const double centre_value = f(centre);
+  if (!(h > 0.0)) return {centre, centre_value, false};
+  double a = std::max(lo, centre - h);
+  double b = std::min(hi, centre + h);
   const double g = (std::sqrt(5.0) - 1.0) / 2.0;
   double x1 = b - g * (b - a);
   double x2 = a + g * (b - a);
@@ -131,12 +125,33 @@ std::tuple<double, double, bool> maximise_ratio(F&& f, double drift, double step
   }
   double ratio = f1 >= f2 ? x1 : x2;
   double value = std::max(f1, f2);
-  if (best_value > value) {  // the bracket's interior was lower than the grid point
-    ratio = lo + h * static_cast<double>(best);
-    value = best_value;
+  if (centre_value > value) {
+    ratio = centre;
+    value = centre_value;
   }
   const bool at_bound = ratio <= lo + 0.5 * h || ratio >= hi - 0.5 * h;
   return {ratio, value, at_bound};
+}
+
+/// Maximises f(ratio) over [1 − drift, 1 + drift] on a grid of `step`, then by golden section
+/// around the best grid point (refine_ratio). Returns {ratio, value, at_bound}.
+template <class F>
+std::tuple<double, double, bool> maximise_ratio(F&& f, double drift, double step) {
+  if (!(drift > 0.0)) return {1.0, f(1.0), false};
+  const double lo = 1.0 - drift;
+  auto steps = static_cast<std::size_t>(std::ceil(2.0 * drift / step));
+  steps = std::clamp<std::size_t>(steps, 2, kMaxGridSteps - 1);
+  const double h = 2.0 * drift / static_cast<double>(steps);
+  std::size_t best = 0;
+  double best_value = -INFINITY;
+  for (std::size_t i = 0; i <= steps; ++i) {
+    const double value = f(lo + h * static_cast<double>(i));
+    if (value > best_value) {
+      best_value = value;
+      best = i;
+    }
+  }
+  return refine_ratio(f, lo + h * static_cast<double>(best), h, drift);
 }
 
 struct Trend {
@@ -211,36 +226,54 @@ std::string ppm(double ratio) {
 
 namespace detail {
 
-/// The energy lock over motion times [t_lo, t_hi).
-Lock energy_lock(const MotionSignal& m, const Grid& grid, const Alignment& a, int beats_per_cycle,
-                 double t_lo, double t_hi) {
-  Lock lock;
-  lock.beats_per_cycle = beats_per_cycle;
-  if (m.rate_hz <= 0.0 || grid.size() < 2) return lock;
-  const auto per = static_cast<double>(beats_per_cycle);
-  std::complex<double> total = 0.0;
-  double amplitude = 0.0;
-  double amplitude2 = 0.0;
-  long cycle = std::numeric_limits<long>::min();
-  double sx = 0.0, sxc = 0.0, sxs = 0.0, sc = 0.0, ss = 0.0;
-  std::size_t n = 0;
-  const auto finish = [&] {
-    if (n == 0) return;
+/// cos x and sin x of a frame's phase step: by their Taylor series to x⁷ when |x| < 1 (an error
+/// below 3·10⁻⁵, applied over the few frames of one beat), else by the library.
+inline void rotation(double x, double& c, double& s) noexcept {
+  if (std::abs(x) < 1.0) {
+    const double x2 = x * x;
+    c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+  } else {
+    c = std::cos(x);
+    s = std::sin(x);
+  }
+}
+
+/// The energy locks at cycles of 1 … kCycles beats over motion times [t_lo, t_hi), in one pass
+/// over the frames (the beat phase is computed once per frame for every cycle length).
+std::array<Lock, kCycles> energy_locks(const MotionSignal& m, const Grid& grid, const Alignment& a,
+                                       double t_lo, double t_hi) {
+  std::array<Lock, kCycles> locks;
+  for (std::size_t c = 0; c < kCycles; ++c) locks[c].beats_per_cycle = static_cast<int>(c + 1);
+  if (m.rate_hz <= 0.0 || grid.size() < 2) return locks;
+  struct Cycle {
+    std::complex<double> total = 0.0;
+    double amplitude = 0.0, amplitude2 = 0.0;
+    long index = std::numeric_limits<long>::min();
+    double sx = 0.0, sxc = 0.0, sxs = 0.0, sc = 0.0, ss = 0.0;
+    std::size_t n = 0;
+    double cs = 1.0, sn = 0.0, rc = 1.0, rs = 0.0;  // e^{2πiφ} now, and its step per frame
+  };
+  std::array<Cycle, kCycles> cy;
+  const auto finish = [&](std::size_t c) {
+    Cycle& k = cy[c];
+    if (k.n == 0) return;
+    const auto per = static_cast<double>(c + 1);
     // Frames the cycle's span holds on the motion's clock.
-    const double first = grid.time_of(static_cast<double>(cycle) * per);
-    const double last = grid.time_of(static_cast<double>(cycle + 1) * per);
+    const double first = grid.time_of(static_cast<double>(k.index) * per);
+    const double last = grid.time_of(static_cast<double>(k.index + 1) * per);
     const double expected = (last - first) * a.rate_ratio * m.rate_hz;
-    if (std::isfinite(expected) && static_cast<double>(n) >= std::max(3.0, kMinCycleCoverage * expected)) {
-      const double mean = sx / static_cast<double>(n);
-      const std::complex<double> z(sxc - mean * sc, -(sxs - mean * ss));
-      total += z;
+    if (std::isfinite(expected) && static_cast<double>(k.n) >= std::max(3.0, kMinCycleCoverage * expected)) {
+      const double mean = k.sx / static_cast<double>(k.n);
+      const std::complex<double> z(k.sxc - mean * k.sc, -(k.sxs - mean * k.ss));
+      k.total += z;
       const double r = std::abs(z);
-      amplitude += r;
-      amplitude2 += r * r;
-      ++lock.cycles;
+      k.amplitude += r;
+      k.amplitude2 += r * r;
+      ++locks[c].cycles;
     }
-    sx = sxc = sxs = sc = ss = 0.0;
-    n = 0;
+    k.sx = k.sxc = k.sxs = k.sc = k.ss = 0.0;
+    k.n = 0;
   };
   std::size_t cursor = 0;
   const std::size_t first_frame =
@@ -250,7 +283,6 @@ Lock energy_lock(const MotionSignal& m, const Grid& grid, const Alignment& a, in
   const double song_per_frame = 1.0 / (m.rate_hz * a.rate_ratio);
   std::size_t last_f = std::numeric_limits<std::size_t>::max();
   std::size_t last_k = std::numeric_limits<std::size_t>::max();
-  double cs = 1.0, sn = 0.0, rc = 1.0, rs = 0.0;
   for (std::size_t f = first_frame; f < m.energy.size(); ++f) {
     const double t = static_cast<double>(f) / m.rate_hz;
     if (t >= t_hi) break;
@@ -258,42 +290,56 @@ Lock energy_lock(const MotionSignal& m, const Grid& grid, const Alignment& a, in
     if (!std::isfinite(x)) continue;
     const double u = grid.index(a.song_time_s(t), cursor);
     if (!std::isfinite(u)) continue;
-    const double v = u / per;
-    const auto c = static_cast<long>(std::floor(v));
-    if (c != cycle) {
-      finish();
-      cycle = c;
-    }
-    if (f == last_f + 1 && cursor == last_k) {
-      const double c1 = cs * rc - sn * rs;
-      sn = sn * rc + cs * rs;
-      cs = c1;
-    } else {
-      const double phi = kTwoPi * (v - static_cast<double>(c));
-      cs = std::cos(phi);
-      sn = std::sin(phi);
-      const double step = kTwoPi * song_per_frame / (per * grid.interval(cursor));
-      rc = std::cos(step);
-      rs = std::sin(step);
+    const bool rotate = f == last_f + 1 && cursor == last_k;
+    const double step = rotate ? 0.0 : kTwoPi * song_per_frame / grid.interval(cursor);
+    for (std::size_t c = 0; c < kCycles; ++c) {
+      Cycle& k = cy[c];
+      const auto per = static_cast<double>(c + 1);
+      const double v = u / per;
+      const auto idx = static_cast<long>(std::floor(v));
+      if (idx != k.index) {
+        finish(c);
+        k.index = idx;
+      }
+      if (rotate) {
+        const double c1 = k.cs * k.rc - k.sn * k.rs;
+        k.sn = k.sn * k.rc + k.cs * k.rs;
+        k.cs = c1;
+      } else {
+        const double phi = kTwoPi * (v - static_cast<double>(idx));
+        k.cs = std::cos(phi);
+        k.sn = std::sin(phi);
+        rotation(step / per, k.rc, k.rs);
+      }
+      k.sx += x;
+      k.sxc += x * k.cs;
+      k.sxs += x * k.sn;
+      k.sc += k.cs;
+      k.ss += k.sn;
+      ++k.n;
     }
     last_f = f;
     last_k = cursor;
-    sx += x;
-    sxc += x * cs;
-    sxs += x * sn;
-    sc += cs;
-    ss += sn;
-    ++n;
   }
-  finish();
-  if (amplitude > 0.0) {
-    lock.lock = std::min(1.0, std::abs(total) / amplitude);
-    lock.effective_cycles = amplitude * amplitude / amplitude2;
-    lock.p_value = rayleigh_p(lock.effective_cycles, lock.lock);
-    const double peak = -std::arg(total) / kTwoPi;
-    lock.peak_phase = peak - std::floor(peak);
+  for (std::size_t c = 0; c < kCycles; ++c) {
+    finish(c);
+    Cycle& k = cy[c];
+    Lock& lock = locks[c];
+    if (k.amplitude > 0.0) {
+      lock.lock = std::min(1.0, std::abs(k.total) / k.amplitude);
+      lock.effective_cycles = k.amplitude * k.amplitude / k.amplitude2;
+      lock.p_value = rayleigh_p(lock.effective_cycles, lock.lock);
+      const double peak = -std::arg(k.total) / kTwoPi;
+      lock.peak_phase = peak - std::floor(peak);
+    }
   }
-  return lock;
+  return locks;
+}
+
+Lock energy_lock(const MotionSignal& m, const Grid& grid, const Alignment& a, int beats_per_cycle,
+                 double t_lo, double t_hi) {
+  assert(beats_per_cycle >= 1 && beats_per_cycle <= static_cast<int>(kCycles));
+  return energy_locks(m, grid, a, t_lo, t_hi)[static_cast<std::size_t>(beats_per_cycle - 1)];
 }
 
 }  // namespace detail
@@ -400,8 +446,9 @@ Measure measure(const MotionSignal& motion, std::span<const double> beats_s,
   out.alignment = alignment;
   const Grid grid(beats_s);
   out.beat_period_s = median_period(beats_s);
-  out.beat = energy_lock(motion, grid, alignment, 1);
-  for (int m = 2; m <= 4; ++m) out.bars[static_cast<std::size_t>(m - 2)] = energy_lock(motion, grid, alignment, m);
+  const auto locks = detail::energy_locks(motion, grid, alignment);
+  out.beat = locks[0];
+  for (std::size_t m = 1; m < detail::kCycles; ++m) out.bars[m - 1] = locks[m];
   out.bar = *std::min_element(out.bars.begin(), out.bars.end(), [](const Lock& a, const Lock& b) {
     return a.p_value < b.p_value || (a.p_value == b.p_value && a.lock > b.lock);
   });
@@ -422,8 +469,9 @@ Measure measure(const MotionSignal& motion, std::span<const double> beats_s,
       w.start_s = start;
       w.end_s = std::min(T, start + window_s);
       if (w.end_s - w.start_s < 0.5 * window_s && start > 0.0) break;  // a stub at the end
-      w.beat = energy_lock(motion, grid, alignment, 1, w.start_s, w.end_s);
-      w.bar = energy_lock(motion, grid, alignment, per_bar, w.start_s, w.end_s);
+      const auto wl = detail::energy_locks(motion, grid, alignment, w.start_s, w.end_s);
+      w.beat = wl[0];
+      w.bar = wl[static_cast<std::size_t>(per_bar - 1)];
       const std::vector<double> ph =
           pause_phases(motion.candidates_s, grid, alignment, 1, w.start_s, w.end_s);
       const PhaseStats st = phase_stats(ph, 1);
@@ -484,20 +532,52 @@ Estimate estimate(const MotionSignal& motion, std::span<const double> beats_s,
   double energy_ratio = 1.0;
   bool energy_at_bound = false;
   Lock energy_best;
-  for (int m = 1; m <= 4 && !(pause_p < kStrongP); ++m) {
+  if (!(pause_p < kStrongP)) {
+    // One grid of ratios for every cycle length (its step a quarter of a beat's drift over the
+    // take, the finest any length needs), all four locks per ratio in one pass; then the best
+    // cycle length alone refined by golden section.
+    const double lo = 1.0 - drift;
+    auto steps = static_cast<std::size_t>(std::ceil(2.0 * drift / (kEnergyStepCycles * P / T)));
+    steps = drift > 0.0 ? std::clamp<std::size_t>(steps, 2, kMaxGridSteps - 1) : 0;
+    const double h = steps > 0 ? 2.0 * drift / static_cast<double>(steps) : 0.0;
+    std::array<double, detail::kCycles> best_lock{};
+    std::array<double, detail::kCycles> best_ratio{};
+    best_lock.fill(-1.0);
+    for (std::size_t i = 0; i <= steps; ++i) {
+      const double ratio = steps > 0 ? lo + h * static_cast<double>(i) : 1.0;
+      const auto locks = detail::energy_locks(motion, grid, Alignment{given.offset_s, ratio});
+      for (std::size_t c = 0; c < detail::kCycles; ++c) {
+        if (locks[c].lock > best_lock[c]) {
+          best_lock[c] = locks[c].lock;
+          best_ratio[c] = ratio;
+        }
+      }
+    }
+    std::size_t best_c = 0;
+    for (std::size_t c = 0; c < detail::kCycles; ++c) {
+      const Lock l = energy_lock(motion, grid, Alignment{given.offset_s, best_ratio[c]}, static_cast<int>(c + 1));
+      const double p = std::min(1.0, l.p_value * cells(static_cast<double>(c + 1) * P));
+      if (p < energy_p || (p == energy_p && l.lock > energy_best.lock)) {
+        energy_p = p;
+        best_c = c;
+        energy_best = l;
+      }
+    }
+    const int m = static_cast<int>(best_c + 1);
     const auto lock_of = [&](double ratio) {
       return energy_lock(motion, grid, Alignment{given.offset_s, ratio}, m).lock;
     };
-    const auto [ratio, value, at_bound] =
-        maximise_ratio(lock_of, drift, kEnergyStepCycles * static_cast<double>(m) * P / T);
+    const double centre = best_ratio[best_c];
+    const auto [ratio, value, at_bound] = refine_ratio(lock_of, centre, h, drift);
     (void)value;
+    energy_ratio = ratio;
+    energy_at_bound = at_bound;
     const Lock l = energy_lock(motion, grid, Alignment{given.offset_s, ratio}, m);
-    const double p = std::min(1.0, l.p_value * cells(static_cast<double>(m) * P));
-    if (p < energy_p || (p == energy_p && l.lock > energy_best.lock)) {
-      energy_p = p;
-      energy_ratio = ratio;
-      energy_at_bound = at_bound;
+    if (l.lock >= energy_best.lock) {
       energy_best = l;
+      energy_p = std::min(1.0, l.p_value * cells(static_cast<double>(m) * P));
+    } else {
+      energy_ratio = centre;
     }
   }
 
