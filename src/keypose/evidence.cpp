@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdint>
 #include <sstream>
 
@@ -83,7 +84,7 @@ std::vector<Strength> keypose_strengths(const Result& keyposes, const pause::Res
   };
   for (const Keypose& k : keyposes.keyposes) {
     Strength s;
-    double best_distance = INFINITY;
+    double best_distance = std::numeric_limits<double>::infinity();
     for (std::size_t i : k.candidates) {
       if (i >= pauses.candidates.size()) continue;
       const pause::Candidate& c = pauses.candidates[i];

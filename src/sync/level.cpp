@@ -15,7 +15,6 @@ namespace {
 
 using detail::p_text;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Onset strength at a beat: the largest value within ± this many onset values.
 constexpr std::size_t kOnsetReach = 2;
 /// Fewer music beats than this: no other level is offered.
@@ -211,12 +210,9 @@ LevelChoice choose_level(const motion::Clip& clip, const pause::Result& pauses,
         const Level& l = out.levels[i];
         if (!l.allowed || !(l.lock.p_value < kStrongP)) continue;
         const Level& b = out.levels[best];
-        if (best == 0) {
-          best = i;
-        } else if (b.name == l.name ? l.onset_at_beats > b.onset_at_beats
-                                    : l.lock.p_value * 10.0 < b.lock.p_value) {
-          best = i;
-        }
+        const bool better = best == 0 || (b.name == l.name ? l.onset_at_beats > b.onset_at_beats
+                                                           : l.lock.p_value * 10.0 < b.lock.p_value);
+        if (better) best = i;
       }
     }
     if (best != 0) {

@@ -60,8 +60,8 @@ double median_period(std::span<const double> beats) {
 
 /// Phases of the candidates around their nearest beat (cycles, [−½, ½)); `times` ascending.
 std::vector<double> pause_phases(std::span<const double> times, const Grid& grid,
-                                 const Alignment& a, int beats_per_cycle = 1, double t_lo = -INFINITY,
-                                 double t_hi = INFINITY) {
+                                 const Alignment& a, int beats_per_cycle = 1, double t_lo = -std::numeric_limits<double>::infinity(),
+                                 double t_hi = std::numeric_limits<double>::infinity()) {
   std::vector<double> out;
   out.reserve(times.size());
   std::size_t cursor = 0;
@@ -143,7 +143,7 @@ std::tuple<double, double, bool> maximise_ratio(F&& f, double drift, double step
   steps = std::clamp<std::size_t>(steps, 2, kMaxGridSteps - 1);
   const double h = 2.0 * drift / static_cast<double>(steps);
   std::size_t best = 0;
-  double best_value = -INFINITY;
+  double best_value = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i <= steps; ++i) {
     const double value = f(lo + h * static_cast<double>(i));
     if (value > best_value) {
@@ -456,7 +456,7 @@ Measure measure(const MotionSignal& motion, std::span<const double> beats_s,
   out.pauses_beat = phase_stats(beat_phases, 20);
   const int per_bar = out.bar.beats_per_cycle;
   out.pauses_bar = phase_stats(pause_phases(motion.candidates_s, grid, alignment, per_bar),
-                               static_cast<std::size_t>(10 * per_bar));
+                               10 * static_cast<std::size_t>(per_bar));
   out.lag_s = out.pauses_beat.n > 0 && std::isfinite(out.beat_period_s)
                   ? out.pauses_beat.mean_phase * out.beat_period_s
                   : kNaN;
