@@ -4,6 +4,7 @@
 #include <sndfile.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -239,24 +240,28 @@ std::string bytes_of(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// The bit rate of the Layer III frame whose header is at `at`: one table row per MPEG version
+// family (MPEG-1; MPEG-2 and 2.5).
+int layer3_kbps(const std::string& b, std::size_t at) {
+  const auto u = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(b[at + i])); };
+  static constexpr std::array<std::array<int, 16>, 2> kKbps{{
+      {0, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 0},
+      {0, 8, 16, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 144, 160, 0},
+  }};
+  const std::size_t row = ((u(1) >> 3) & 3) == 3 ? 0 : 1;
+  return kKbps[row][(u(2) >> 4) & 15];
+}
+
 // The length of the MPEG-1/2 Layer III frame whose header is at `at` (ISO 11172-3, 13818-3).
 std::size_t layer3_frame_bytes(const std::string& b, std::size_t at) {
   const auto u = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(b[at + i])); };
   const bool mpeg1 = ((u(1) >> 3) & 3) == 3;
-  static constexpr int kKbps1[16] = {0, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 0};
-  static constexpr int kKbps2[16] = {0, 8, 16, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 144, 160, 0};
-  static constexpr int kRate[3] = {44100, 48000, 32000};
+  static constexpr std::array<int, 4> kRate{44100, 48000, 32000, 0};  // 3 is reserved
   const int version = (u(1) >> 3) & 3;  // 3 MPEG-1, 2 MPEG-2, 0 MPEG-2.5
   const int rate = kRate[(u(2) >> 2) & 3] / (version == 3 ? 1 : version == 2 ? 2 : 4);
-  const int kbps = (mpeg1 ? kKbps1 : kKbps2)[(u(2) >> 4) & 15];
+  const int kbps = layer3_kbps(b, at);
+  if (rate == 0 || kbps == 0) return 0;  // not a frame header this test can step over
   return static_cast<std::size_t>((mpeg1 ? 144 : 72) * kbps * 1000 / rate + static_cast<int>((u(2) >> 1) & 1));
-}
-
-int layer3_kbps(const std::string& b, std::size_t at) {
-  const auto u = [&](std::size_t i) { return static_cast<unsigned>(static_cast<unsigned char>(b[at + i])); };
-  static constexpr int kKbps1[16] = {0, 32, 40, 48, 56, 64, 80, 96, 112, 128, 160, 192, 224, 256, 320, 0};
-  static constexpr int kKbps2[16] = {0, 8, 16, 24, 32, 40, 48, 56, 64, 80, 96, 112, 128, 144, 160, 0};
-  return (((u(1) >> 3) & 3) == 3 ? kKbps1 : kKbps2)[(u(2) >> 4) & 15];
 }
 
 // libsndfile (LAME) writes an Info frame first, which states the delay; the same file without it is
@@ -274,6 +279,7 @@ TEST(DecodeMp3Delay, WithOrWithoutTheInfoHeaderTheClicksLandOnTheirTime) {
     const std::size_t side = rate == 44100 ? 17 : 9;  // mono side information
     ASSERT_EQ(coded->substr(4 + side, 4), "Info") << "libsndfile's LAME writes an Info frame first";
     const std::size_t first = layer3_frame_bytes(*coded, 0);
+    ASSERT_GT(first, 0u) << "the coded file does not start with a Layer III frame header";
     const auto without = dir / "without_info.mp3";
     std::ofstream(without, std::ios::binary) << coded->substr(first);
     ASSERT_NE(bytes_of(without).substr(4 + side, 4), "Info");
@@ -357,6 +363,7 @@ TEST(EncodeMp3, KeepsTheBitratesDocsReportMdStates) {
     const auto coded = encode_mp3(wav.string());
     if (!coded) GTEST_SKIP() << "this libsndfile cannot write MP3";
     const std::size_t second = layer3_frame_bytes(*coded, 0);  // after the Info frame
+    ASSERT_GT(second, 0u) << "the coded file does not start with a Layer III frame header";
     EXPECT_EQ(layer3_kbps(*coded, second), c.kbps);
     EXPECT_NE(doc.find(c.documented), std::string::npos) << "docs/report.md does not say " << c.documented;
   }
