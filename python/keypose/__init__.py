@@ -37,6 +37,7 @@ from ._keypose import (  # noqa: F401  (the public API)
     read_motion,
     read_raw_motion,
     reduce,
+    retime,
     select_keyposes,
     track_beats,
     uniform_frames,
@@ -47,6 +48,6 @@ __all__ = [
     "Analysis", "Basis", "BasisResult", "Beats", "Candidate", "InputError", "Keypose", "Keyposes",
     "Motion", "OptionError", "Pauses", "PoseFrames", "RawMotion", "Reduction", "__version__",
     "analysis", "analyze", "analyze_defaults", "evaluate", "find_pauses", "marker_velocities",
-    "pose_frames", "prepare", "read_motion", "read_raw_motion", "reduce", "select_keyposes",
+    "pose_frames", "prepare", "read_motion", "read_raw_motion", "reduce", "retime", "select_keyposes",
     "track_beats", "uniform_frames", "write_motion",
 ]

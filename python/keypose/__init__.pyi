@@ -427,6 +427,18 @@ def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
              pose: PoseSpace = "heading", dim: int = 3) -> Analysis:
     """As analyze(), with everything as objects and arrays."""
 
+class RetimeKnots(TypedDict):
+    source_s: FloatArray
+    target_s: FloatArray
+
+def retime(input: PathLike, *, to: PathLike | None = None, tempo_bpm: float | None = None,
+           start_beat: int | None = None, truncate: bool = False, out_rate_hz: float = 0.0,
+           audio: PathLike | None = None, out: PathLike | None = None,
+           report: Literal["html", "none"] = "html", **options: object) -> dict:
+    """A dance moved onto other music beat for beat (keypose retime): the retimed motion as
+    stored (positions frames x points x 3, the input's unit), rate_hz, audio_offset_s,
+    source_frames, knots and keyposes (RetimeKnots), tempo_ratio, start_beat, warnings, written."""
+
 def analyze_defaults() -> dict[str, object]:
     """{option: default} of analyze()'s keyword options."""
 

@@ -172,5 +172,6 @@ py::object parse_json(const std::string& text);
 void bind_motion(py::module_& m);
 void bind_stages(py::module_& m);
 void bind_analysis(py::module_& m);
+void bind_retime(py::module_& m);
 
 }  // namespace keypose::python

@@ -4,28 +4,11 @@
 #include <cmath>
 #include <vector>
 
+#include "motion/pchip_internal.hpp"
+
 namespace keypose::motion::detail {
 
 namespace {
-
-// Fritsch–Carlson slope at an interior knot from the secants on either side (widths h0, h1):
-// 0 at a local extremum or a flat side (no overshoot), else the weighted harmonic mean of the
-// secants (Fritsch & Butland's weights), which keeps each piece monotone.
-double interior_slope(double h0, double d0, double h1, double d1) {
-  if (d0 == 0.0 || d1 == 0.0 || (d0 > 0.0) != (d1 > 0.0)) return 0.0;
-  const double w0 = 2.0 * h1 + h0;
-  const double w1 = h1 + 2.0 * h0;
-  return (w0 + w1) / (w0 / d0 + w1 / d1);
-}
-
-// Slope at an end knot: the one-sided three-point estimate, limited so that the end piece stays
-// shape-preserving. h0, d0 is the interval at the end, h1, d1 the next one.
-double end_slope(double h0, double d0, double h1, double d1) {
-  double s = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
-  if ((s > 0.0) != (d0 > 0.0) || s == 0.0 || d0 == 0.0) return 0.0;
-  if ((d0 > 0.0) != (d1 > 0.0) && std::abs(s) > std::abs(3.0 * d0)) s = 3.0 * d0;
-  return s;
-}
 
 // Fills the short gaps between the finite samples at `knots` (frame indices, ascending; every gap
 // between two consecutive knots is fillable).
@@ -39,9 +22,9 @@ void fill_stretch(double* data, std::size_t stride, const std::vector<std::size_
 
   auto slope = [&](std::size_t i) {
     if (k == 2) return secant(0);
-    if (i == 0) return end_slope(h(0), secant(0), h(1), secant(1));
-    if (i == k - 1) return end_slope(h(k - 2), secant(k - 2), h(k - 3), secant(k - 3));
-    return interior_slope(h(i - 1), secant(i - 1), h(i), secant(i));
+    if (i == 0) return pchip_end_slope(h(0), secant(0), h(1), secant(1));
+    if (i == k - 1) return pchip_end_slope(h(k - 2), secant(k - 2), h(k - 3), secant(k - 3));
+    return pchip_interior_slope(h(i - 1), secant(i - 1), h(i), secant(i));
   };
 
   for (std::size_t i = 0; i + 1 < k; ++i) {
@@ -57,13 +40,7 @@ void fill_stretch(double* data, std::size_t stride, const std::vector<std::size_
     const double m0 = slope(i), m1 = slope(i + 1);
     for (std::size_t f = knots[i] + 1; f < knots[i + 1]; ++f) {
       const double t = static_cast<double>(f - knots[i]) / width;
-      const double t2 = t * t, t3 = t2 * t;
-      // Cubic Hermite basis on [0, 1], slopes scaled by the interval width.
-      const double h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
-      const double h10 = t3 - 2.0 * t2 + t;
-      const double h01 = -2.0 * t3 + 3.0 * t2;
-      const double h11 = t3 - t2;
-      data[f * stride] = h00 * y0 + h10 * width * m0 + h01 * y1 + h11 * width * m1;
+      data[f * stride] = hermite(y0, m0, y1, m1, width, t);
     }
   }
 }

@@ -32,7 +32,7 @@ def test_every_public_name_has_a_stub_and_the_reverse():
     tree = stub_tree()
     stubbed = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     stubbed |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
-    helpers = {"AudioFacts", "PathLike", "FloatArray", "Names", "PoseSpace", "__all__"}
+    helpers = {"AudioFacts", "RetimeKnots", "PathLike", "FloatArray", "Names", "PoseSpace", "__all__"}
     assert set(keypose.__all__) == stubbed - helpers
 
 

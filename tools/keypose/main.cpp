@@ -41,6 +41,8 @@
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/pipeline/settings.hpp"
 #include "keypose/report/write.hpp"
+#include "keypose/retime/retime.hpp"
+#include "keypose/retime/write.hpp"
 #include "keypose/study/results.hpp"
 #include "keypose/study/server.hpp"
 #include "keypose/study/store.hpp"
@@ -909,6 +911,63 @@ int run_batch(const BatchFlags& f) {
 
 // The library names an option by its field ("window_s: must be in (0, 1] s, got 2"); the user
 // typed the long option: "--window-s: …". A field whose option is spelt otherwise has an alias.
+struct RetimeFlags {
+  std::string input;
+  std::string out;
+  keypose::retime::Options options;
+  long start_beat = 0;
+  bool start_beat_given = false;
+  AnalyzeFlags analysis;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("INPUT", input,
+                   "The dance: a motion with its song (a dance folder, .c3d, .bvh, .amc, .trc, .csv; --audio "
+                   "for the song of a file) or a folder written by `keypose analyze`")
+        ->required();
+    auto* to = cmd.add_option("--to", options.to_song, "The new song (WAV, FLAC, OGG, MP3)");
+    cmd.add_option("--tempo-bpm", options.tempo_bpm,
+                   "No song: beats at this tempo (30 to 300 BPM); the demo's groove at it is written as "
+                   "DIR/song.wav")
+        ->check(finite_number(true, "a tempo from 30 to 300 BPM"))
+        ->excludes(to);
+    cmd.add_option("--out", out, "Output folder: motion, analysis/, retime.json (written all or nothing)")
+        ->required();
+    cmd.add_option("--start-beat", start_beat,
+                   "The beat of the new song (0 = its first) on which the dance's first beat lands; "
+                   "default: the one nearest where it played in its own song")
+        ->check(whole_number(0, static_cast<std::uint64_t>(std::numeric_limits<long>::max()),
+                             "a beat of the new song: 0 (its first) or later", "≥0"))
+        ->each([this](const std::string&) { start_beat_given = true; });
+    cmd.add_flag("--truncate", options.truncate,
+                 "A new song with fewer beats than the dance: cut the dance after its last beat "
+                 "(default: refuse)");
+    cmd.add_option("--out-rate-hz", options.rate_hz,
+                   "Frame rate of the retimed motion (1 to 1000 Hz; 0 = the input's; a dance folder: 25)")
+        ->capture_default_str();
+    analysis.add_to(cmd, true);
+  }
+};
+
+int run_retime(RetimeFlags& f) {
+  f.options.analysis = f.analysis.settings();
+  if (f.start_beat_given) f.options.start_beat = f.start_beat;
+  const keypose::retime::Result r = keypose::retime::retime(f.input, f.options);
+  for (const auto& w : r.warnings) std::fprintf(stderr, "keypose retime: warning: %s\n", w.c_str());
+  keypose::pipeline::AnalyzeSettings after = f.options.analysis;
+  const auto w = keypose::retime::write_retime(r, f.out, after, f.analysis.outputs());
+  std::printf("tempo    %.1f -> %.1f BPM (ratio %.3f, %s level), the dance's first beat on beat %ld\n",
+              r.tempo_bpm_source, r.tempo_bpm_target, r.tempo_ratio, r.beat_level.c_str(), r.start_beat);
+  std::printf("wrote    %s: %s at %g Hz, from song time %.3f s\n", w.motion.c_str(),
+              count_of(r.motion.frames, "frame").c_str(), r.rate_hz, r.audio_offset_s);
+  std::printf("song     %s\n", w.song.c_str());
+  print_summary(w.result, w.analysis);
+  if (f.analysis.report == "html") {
+    std::printf("report   %s\n", (fs::path(w.analysis) / "report.html").string().c_str());
+  }
+  std::printf("map      %s\n", w.retime_json.c_str());
+  return kExitOk;
+}
+
 std::string named_as_option(const CLI::App& command, const std::string& message) {
   static const std::pair<std::string_view, std::string_view> kAliases[] = {
       {"asf_path", "--asf"}, {"skip_s", "--eval-skip-s"}, {"marker_noise_m", "--noise-m"}};
@@ -1000,6 +1059,13 @@ static int run(int argc, char** argv) {
       "assume y and `keypose analyze` checks it against the data); CSV names its unit in its\n"
       "columns (LFHD_x_mm).");
 
+  // retime
+  auto* retime = app.add_subcommand(
+      "retime", "Move a dance onto other music, beat for beat: each keypose lands on its new beat "
+                "(the motion, its analysis on the new song, retime.json)");
+  RetimeFlags retime_flags;
+  retime_flags.add_to(*retime);
+
   // demo
   auto* demo = app.add_subcommand(
       "demo", "Synthesise a dance with known keyposes and music to match, then analyse it");
@@ -1072,6 +1138,7 @@ static int run(int argc, char** argv) {
     if (*info) return run_info(info_path, info_flags);
     if (*convert) return run_convert(convert_in, convert_out, convert_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
+    if (*retime) return run_retime(retime_flags);
     if (*study_create) return run_study_create(study_create_flags);
     if (*study_results) return run_study_results(study_results_flags);
     if (*study_serve) return run_study_serve(study_serve_flags);

@@ -1,0 +1,170 @@
+// `keypose retime`: what it writes, and what it refuses with nothing written.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "keypose/audio/decode.hpp"
+#include "keypose/demo/synth.hpp"
+#include "keypose/io/motion_file.hpp"
+#include "support/test_data.hpp"
+
+namespace keypose {
+namespace {
+
+namespace fs = std::filesystem;
+using test::q;
+using test::run_cli;
+using test::TempDir;
+
+struct DemoDance {
+  TempDir dir;
+  fs::path folder;
+};
+
+const DemoDance& dance() {
+  static const DemoDance* d = [] {
+    auto* out = new DemoDance;
+    out->folder = out->dir / "dance";
+    demo::DemoOptions o;
+    o.duration_s = 24.0;
+    demo::write_demo_dance(out->folder.string(), o);
+    return out;
+  }();
+  return *d;
+}
+
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_text(p)); }
+
+TEST(RetimeCli, WritesTheMotionItsAnalysisAndTheMap) {
+  TempDir out;
+  const auto r = run_cli("retime " + q(dance().folder) + " --tempo-bpm 128 --report none --out " + q(out / "r"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("tempo    116"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(out / "r" / "motion" / "skeletons.json"));
+  EXPECT_TRUE(fs::exists(out / "r" / "motion" / "audio.wav"));
+  EXPECT_TRUE(fs::exists(out / "r" / "song.wav"));
+  const auto map = read_json(out / "r" / "retime.json");
+  EXPECT_NEAR(map["tempo_ratio"].get<double>(), 128.0 / 116.0, 0.01);
+  ASSERT_GT(map["knots"].size(), 40u);
+  for (const auto& k : map["knots"]) {
+    ASSERT_TRUE(k.contains("source_s") && k.contains("target_s"));
+  }
+  for (const auto& k : map["keyposes"]) EXPECT_LE(std::abs(k["frame_offset"].get<double>()), 0.5 + 1e-9);
+  EXPECT_GT(map["source_frames_per_frame"]["min"].get<double>(), 0.0);
+  // The retimed dance on its new song: its keyposes still beat-locked, at the new tempo.
+  const auto result = read_json(out / "r" / "analysis" / "result.json");
+  EXPECT_NEAR(result["tempo_bpm"].get<double>(), 128.0, 1.0);
+  EXPECT_TRUE(result["keypose_evidence"]["locked"].get<bool>());
+  EXPECT_GT(result["keyposes"].size(), map["keyposes"].size() * 8 / 10);
+}
+
+TEST(RetimeCli, AFileStaysItsFormatAndAnAnalysisFolderIsAnInput) {
+  TempDir out;
+  const auto raw = io::read_motion(dance().folder.string());
+  const fs::path c3d = out / "take.c3d";
+  io::write_motion(c3d.string(), raw);
+  const std::string song = (dance().folder / "audio.wav").string();
+  char offset[64];
+  std::snprintf(offset, sizeof offset, "%.17g", raw.audio_offset_s);
+  auto r = run_cli("retime " + q(c3d) + " --audio " + q(song) + " --audio-offset-s " + offset +
+                   " --tempo-bpm 104 --report none --out " + q(out / "r"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(out / "r" / "motion.c3d"));
+  const auto back = io::read_motion((out / "r" / "motion.c3d").string());
+  EXPECT_EQ(back.names, raw.names);
+  const auto map = read_json(out / "r" / "retime.json");
+  EXPECT_EQ(back.frames, map["frames"].get<std::size_t>());
+  // An analysis folder: its result.json names the motion, the song and the options.
+  r = run_cli("analyze " + q(c3d) + " --audio " + q(song) + " --audio-offset-s " + offset + " --report none --out " +
+              q(out / "a"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_cli("retime " + q(out / "a") + " --tempo-bpm 104 --report none --out " + q(out / "r2"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::read_text(out / "r2" / "motion.c3d").size(), test::read_text(out / "r" / "motion.c3d").size());
+  EXPECT_EQ(read_json(out / "r2" / "retime.json")["knots"], map["knots"]);
+}
+
+TEST(RetimeCli, ATempoFarFromTheDancesIsWarnedAbout) {
+  TempDir out;
+  const auto r = run_cli("retime " + q(dance().folder) + " --tempo-bpm 70 --report none --out " + q(out / "r"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("tempo ratio 0.60"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("outside [0.7, 1.4]"), std::string::npos) << r.err;
+}
+
+TEST(RetimeCli, BadInputIsRefusedWithNothingWritten) {
+  TempDir out;
+  const std::string in = q(dance().folder);
+  const fs::path silence = out / "silence.wav";
+  audio::write_wav(silence.string(), std::vector<float>(44100 * 20, 0.0f), 1, 44100.0);
+  const fs::path short_song = out / "short.wav";
+  {
+    // Four seconds of clicks at 120 BPM: 8 beats, fewer than the dance's 40-odd.
+    std::vector<float> clicks(44100 * 4, 0.0f);
+    for (int b = 0; b < 8; ++b) {
+      for (int i = 0; i < 400; ++i) clicks[static_cast<std::size_t>(b * 22050 + i)] = 0.8f * std::exp(-i / 60.0f) * ((i % 7) < 3 ? 1.0f : -1.0f);
+    }
+    audio::write_wav(short_song.string(), clicks, 1, 44100.0);
+  }
+  struct Case {
+    std::string args;
+    int code;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"--tempo-bpm 0", 1, "--tempo-bpm"},
+      {"--tempo-bpm -5", 1, "--tempo-bpm"},
+      {"--tempo-bpm 1e9", 1, "30 to 300 BPM"},
+      {"--tempo-bpm nan", 1, "--tempo-bpm"},
+      {"", 1, "--to SONG"},
+      {"--to " + q(silence) + " --tempo-bpm 120", 1, "excludes"},
+      {"--to " + q(silence), 2, "beats found"},
+      {"--to " + q(out / "absent.wav"), 2, "no such song"},
+      {"--tempo-bpm 120 --start-beat -1", 1, "--start-beat"},
+      {"--to " + q(short_song) + " --start-beat 1000", 2, "past the new song's last beat"},
+      {"--to " + q(short_song), 2, "--truncate"},
+      {"--tempo-bpm 120 --out-rate-hz -1", 1, "--out-rate-hz"},
+      {"--tempo-bpm 120 --out-rate-hz 1e6", 1, "--out-rate-hz"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_cli("retime " + in + " " + c.args + " --report none --out " + q(out / "r"));
+    EXPECT_EQ(r.exit_code, c.code) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(out / "r")) << c.args;
+  }
+  // A folder holding someone else's files is left alone.
+  fs::create_directories(out / "mine");
+  test::write_text(out / "mine" / "notes.txt", "keep me");
+  const auto r = run_cli("retime " + in + " --tempo-bpm 120 --report none --out " + q(out / "mine"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(test::read_text(out / "mine" / "notes.txt"), "keep me");
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "mine"), fs::directory_iterator()), 1);
+  // Nothing staged is left beside the output folder.
+  for (const auto& e : fs::directory_iterator(out.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".retime-"), std::string::npos) << e.path();
+  }
+}
+
+TEST(RetimeCli, TruncateCutsTheDanceAfterTheNewSongsLastBeat) {
+  TempDir out;
+  std::vector<float> clicks(44100 * 6, 0.0f);
+  for (int b = 0; b < 12; ++b) {
+    for (int i = 0; i < 400; ++i) clicks[static_cast<std::size_t>(b * 22050 + i)] = 0.8f * std::exp(-i / 60.0f) * ((i % 7) < 3 ? 1.0f : -1.0f);
+  }
+  const fs::path song = out / "short.wav";
+  audio::write_wav(song.string(), clicks, 1, 44100.0);
+  const auto r = run_cli("retime " + q(dance().folder) + " --to " + q(song) +
+                         " --start-beat 0 --truncate --report none --out " + q(out / "r"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("--truncate"), std::string::npos) << r.err;
+  const auto map = read_json(out / "r" / "retime.json");
+  EXPECT_LE(map["knots"].size(), 12u);
+  EXPECT_LT(map["frames"].get<std::size_t>(), 25u * 8u);
+}
+
+}  // namespace
+}  // namespace keypose

@@ -1,0 +1,207 @@
+#include "keypose/retime/retime.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "keypose/audio/decode.hpp"
+#include "keypose/demo/synth.hpp"
+#include "keypose/io/dance_folder.hpp"
+#include "keypose/io/motion_file.hpp"
+#include "keypose/retime/write.hpp"
+#include "retime/resample_internal.hpp"
+#include "support/test_data.hpp"
+
+namespace keypose::retime {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+
+// ---- The time map ----------------------------------------------------------------------------
+
+TEST(TimeMap, PassesThroughEveryKnotAndRunsStraightBeyondThem) {
+  const TimeMap map({1.0, 1.5, 2.4, 2.9, 4.0}, {0.2, 0.7, 1.2, 1.7, 2.2});
+  const auto& t = map.target_knots();
+  const auto& s = map.source_knots();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    EXPECT_DOUBLE_EQ(map.source_at(t[k]), s[k]) << "knot " << k;
+    EXPECT_NEAR(map.target_at(s[k]), t[k], 1e-12) << "knot " << k;
+  }
+  // Beyond the ends: the end interval's secant.
+  EXPECT_NEAR(map.source_at(0.0), 0.2 - 1.0 * (0.5 / 0.5), 1e-12);
+  EXPECT_NEAR(map.source_at(5.1), 2.2 + 1.1 * (0.5 / 1.1), 1e-12);
+  EXPECT_NEAR(map.slope_at(-3.0), 1.0, 1e-12);
+}
+
+TEST(TimeMap, IsMonotoneAndC1WhereTheTempoJumps) {
+  // Beat intervals that halve and double: a naive cubic spline would run backwards here.
+  const TimeMap map({0.0, 0.5, 1.0, 1.25, 1.5, 2.5, 3.5, 3.6}, {0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5});
+  double previous = map.source_at(-0.5);
+  for (double t = -0.5; t <= 4.0; t += 1e-4) {
+    const double s = map.source_at(t);
+    EXPECT_GT(s, previous - 1e-15) << "at " << t;
+    EXPECT_GT(map.slope_at(t), 0.0) << "at " << t;
+    previous = s;
+  }
+  for (double knot : map.target_knots()) {
+    const double left = (map.source_at(knot) - map.source_at(knot - 1e-7)) / 1e-7;
+    const double right = (map.source_at(knot + 1e-7) - map.source_at(knot)) / 1e-7;
+    EXPECT_NEAR(left, right, 1e-4 * std::max(1.0, std::abs(left))) << "slope jumps at knot " << knot;
+  }
+  for (double s = -0.3; s < 3.9; s += 0.01) EXPECT_NEAR(map.source_at(map.target_at(s)), s, 1e-9);
+}
+
+TEST(TimeMap, AConstantTempoRatioIsAStraightLine) {
+  std::vector<double> t, s;
+  for (int k = 0; k < 10; ++k) {
+    s.push_back(0.3 + 0.5 * k + 0.01 * (k % 3));  // a tracker's uneven beats
+    t.push_back(2.0 + (s.back() - 0.3) / 1.25);
+  }
+  const TimeMap map(t, s);
+  for (double x = 1.0; x < 8.0; x += 0.013) EXPECT_NEAR(map.source_at(x), 0.3 + 1.25 * (x - 2.0), 1e-12);
+}
+
+TEST(TimeMap, RefusesKnotsThatDoNotIncrease) {
+  EXPECT_NE(test::input_error([] { TimeMap({0.0}, {0.0}); }).find("at least two"), std::string::npos);
+  EXPECT_NE(test::input_error([] { TimeMap({0.0, 1.0, 1.0}, {0.0, 1.0, 2.0}); }).find("knot 2"), std::string::npos);
+  EXPECT_NE(test::input_error([] { TimeMap({0.0, 1.0, 2.0}, {0.0, 1.0, 0.5}); }).find("does not come after"),
+            std::string::npos);
+  EXPECT_NE(test::input_error([] { TimeMap({0.0, NAN}, {0.0, 1.0}); }).find("not finite"), std::string::npos);
+  EXPECT_NE(test::input_error([] { TimeMap({0.0, 1.0}, {0.0}); }).find("song times"), std::string::npos);
+}
+
+// ---- Resampling -------------------------------------------------------------------------------
+
+motion::RawMotion line_motion(std::size_t frames) {
+  motion::RawMotion m;
+  m.rate_hz = 10.0;
+  m.frames = frames;
+  m.names = {"a"};
+  for (std::size_t i = 0; i < frames; ++i) {
+    const double x = static_cast<double>(i);
+    m.positions.insert(m.positions.end(), {x * x * x, 2.0 * x, std::sin(x)});
+  }
+  return m;
+}
+
+TEST(Resample, WholeFramesAreTheStoredSamplesAndCubicsBetweenThem) {
+  const auto m = line_motion(8);
+  const auto out = detail::resample_positions(m, {0.0, 3.0, 7.0, 2.5}, 20.0);
+  ASSERT_EQ(out.frames, 4u);
+  EXPECT_EQ(out.rate_hz, 20.0);
+  EXPECT_EQ(out.positions[3 * 1 + 0], 27.0);
+  EXPECT_EQ(out.positions[3 * 2 + 2], std::sin(7.0));
+  // Catmull-Rom reproduces a quadratic exactly and a line exactly; y = 2x at 2.5 → 5.
+  EXPECT_DOUBLE_EQ(out.positions[3 * 3 + 1], 5.0);
+  // x³ at 2.5 from samples 1, 8, 27, 64: the Hermite value with central-difference slopes.
+  const double m0 = 0.5 * (27.0 - 1.0), m1 = 0.5 * (64.0 - 8.0);
+  EXPECT_DOUBLE_EQ(out.positions[3 * 3 + 0], 0.5 * 8.0 + 0.125 * m0 + 0.5 * 27.0 - 0.125 * m1);
+}
+
+TEST(Resample, AMissingSampleStaysMissingAndOnlyItsOwnIntervalIsLost) {
+  auto m = line_motion(8);
+  m.positions[3 * 4 + 1] = NAN;
+  const auto out = detail::resample_positions(m, {3.5, 4.0, 4.5, 2.5, 5.5, 2.0}, 10.0);
+  EXPECT_TRUE(std::isnan(out.positions[3 * 0 + 1]));
+  EXPECT_TRUE(std::isnan(out.positions[3 * 1 + 1]));
+  EXPECT_TRUE(std::isnan(out.positions[3 * 2 + 1]));
+  EXPECT_DOUBLE_EQ(out.positions[3 * 3 + 1], 5.0);  // one-sided slope beside the gap: still a line
+  EXPECT_DOUBLE_EQ(out.positions[3 * 4 + 1], 11.0);
+  EXPECT_EQ(out.positions[3 * 5 + 1], 4.0);
+  EXPECT_FALSE(std::isnan(out.positions[3 * 0 + 0]));  // the other coordinates are there
+}
+
+// ---- The demo dance, retimed ----------------------------------------------------------------
+
+struct Demo {
+  TempDir dir;
+  fs::path folder;
+  demo::Truth truth;
+};
+
+const Demo& demo_dance() {
+  static const Demo* d = [] {
+    auto* out = new Demo;
+    out->folder = out->dir / "dance";
+    demo::DemoOptions o;
+    o.duration_s = 30.0;
+    out->truth = demo::write_demo_dance(out->folder.string(), o);
+    return out;
+  }();
+  return *d;
+}
+
+double max_marker_distance_m(const motion::RawMotion& a, const motion::RawMotion& b, std::size_t frames) {
+  const double scale = motion::metres_per(a.unit);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < frames * a.names.size(); ++i) {
+    double d2 = 0.0;
+    for (int c = 0; c < 3; ++c) {
+      const double d = (a.positions[i * 3 + static_cast<std::size_t>(c)] - b.positions[i * 3 + static_cast<std::size_t>(c)]) * scale;
+      d2 += d * d;
+    }
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
+
+TEST(Retime, OntoItsOwnSongTheDanceComesBackWithinAMillimetre) {
+  const Demo& d = demo_dance();
+  Options o;
+  o.to_song = (d.folder / "audio.wav").string();
+  const Result r = retime(d.folder.string(), o);
+  EXPECT_NEAR(r.tempo_ratio, 1.0, 1e-12);
+  const auto raw = io::read_motion(d.folder.string());
+  ASSERT_EQ(r.motion.frames, raw.frames);
+  EXPECT_EQ(r.rate_hz, 25.0);
+  EXPECT_NEAR(r.audio_offset_s, raw.audio_offset_s, 1e-12);
+  EXPECT_LT(max_marker_distance_m(r.motion, raw, raw.frames), 1e-3);
+
+  // And as written: the dance folder read back.
+  TempDir out;
+  const Written w = write_retime(r, (out / "r").string(), {}, {.html = false});
+  const auto back = io::read_motion(w.motion);
+  ASSERT_EQ(back.frames, raw.frames);
+  EXPECT_DOUBLE_EQ(back.rate_hz, 25.0);
+  EXPECT_LT(max_marker_distance_m(back, raw, raw.frames), 1e-3);
+  EXPECT_TRUE(fs::exists(out / "r" / "motion" / "audio.wav"));
+  EXPECT_TRUE(fs::exists(out / "r" / "analysis" / "result.json"));
+}
+
+TEST(Retime, EveryKeyposeLandsWithinHalfAFrameOfItsNewBeatAndTheMapNeverRunsBack) {
+  const Demo& d = demo_dance();
+  Options o;
+  o.tempo_bpm = 130.0;
+  const Result r = retime(d.folder.string(), o);
+  EXPECT_NEAR(r.tempo_ratio, 130.0 / 116.0, 0.01);
+  ASSERT_GT(r.keyposes.size(), 20u);
+  const double period = 60.0 / 130.0;
+  for (const Knot& k : r.keyposes) {
+    // On the tempo grid exactly, and on an output frame within half a frame.
+    const double beat = k.target_s / period;
+    EXPECT_NEAR(beat, std::round(beat), 1e-9);
+    const double exact = (k.target_s - r.audio_offset_s) * r.rate_hz;
+    EXPECT_LE(std::abs(exact - std::round(exact)), 0.5 + 1e-9);
+    // The output frame there shows the source at the keypose's beat (within half an output frame
+    // of source time: the hold barely moves).
+    const auto f = static_cast<std::size_t>(std::round(exact));
+    ASSERT_LT(f, r.source_frames.size());
+    const double source_frame = k.source_s * r.source_rate_hz;
+    EXPECT_LE(std::abs(r.source_frames[f] - source_frame), 0.5 / r.tempo_ratio + 0.01);
+  }
+  // Monotone, no frame repeated or skipped: each step is the local tempo ratio, within 5 %.
+  for (std::size_t i = 1; i < r.source_frames.size(); ++i) {
+    const double step = r.source_frames[i] - r.source_frames[i - 1];
+    EXPECT_GT(step, 0.0) << "frame " << i;
+    EXPECT_NEAR(step, r.source_rate_hz / r.rate_hz / r.tempo_ratio, 0.05) << "frame " << i;
+  }
+}
+
+}  // namespace
+}  // namespace keypose::retime
