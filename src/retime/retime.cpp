@@ -234,6 +234,11 @@ Result retime(const std::string& input, const Options& options) {
     const double period = 60.0 / options.tempo_bpm;
     const std::size_t k0 = options.start_beat ? static_cast<std::size_t>(*options.start_beat)
                                               : static_cast<std::size_t>(std::max(0.0, std::round(dance_first_song_s / period)));
+    if (static_cast<double>(k0) * period > kMaxTempoSongS) {
+      throw InputError("--start-beat " + std::to_string(k0) + " at " + ::keypose::detail::to_text(options.tempo_bpm) +
+                       " BPM is at song time " + seconds(static_cast<double>(k0) * period) +
+                       ": a tempo's song is written up to one hour");
+    }
     for (std::size_t k = 0; k < k0 + dance.size() + 1; ++k) target.push_back(static_cast<double>(k) * period);
   }
 
@@ -315,6 +320,11 @@ Result retime(const std::string& input, const Options& options) {
   const double span = (end_song_s - start_song_s) * out.rate_hz;
   if (!(span >= 1.0)) {
     throw InputError(motion_path + ": the retimed dance would last under two frames at " + ::keypose::detail::to_text(out.rate_hz) + " Hz");
+  }
+  if (options.to_song.empty() && end_song_s > kMaxTempoSongS) {
+    throw InputError("--start-beat " + std::to_string(k) + " at " + ::keypose::detail::to_text(options.tempo_bpm) +
+                     " BPM puts the dance's end at song time " + seconds(end_song_s) +
+                     ": a tempo's song is written up to one hour");
   }
   const auto frames = static_cast<std::size_t>(std::floor(span + 1e-6)) + 1;
   out.audio_offset_s = start_song_s;

@@ -55,6 +55,8 @@ inline constexpr double kMaxTempoRatio = 1.4;
 /// The new song's tempo when there is no song (`tempo_bpm`), range.
 inline constexpr double kMinTempoBpm = 30.0;
 inline constexpr double kMaxTempoBpm = 300.0;
+/// The song written for a tempo (the demo's groove, 44.1 kHz stereo WAV) lasts at most this, s.
+inline constexpr double kMaxTempoSongS = 3600.0;
 
 struct Options {
   /// The new song; "" with tempo_bpm (the demo's groove at that tempo is written as the song).
