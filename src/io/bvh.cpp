@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -21,6 +22,7 @@
 
 #include "core/atomic_file_internal.hpp"
 #include "core/text_internal.hpp"
+#include "io/bvh_internal.hpp"
 #include "io/kinematics_internal.hpp"
 #include "keypose/error.hpp"
 
@@ -355,7 +357,7 @@ std::string normalized(std::string_view name) {
   return s;
 }
 
-std::optional<std::size_t> find_normalized(const std::vector<Node>& nodes, std::string_view key) {
+std::optional<std::size_t> find_normalized(const std::vector<BvhJoint>& nodes, std::string_view key) {
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!nodes[i].end_site && normalized(nodes[i].name) == key) return i;
   }
@@ -390,9 +392,131 @@ struct UnitGuess {
   std::optional<motion::LengthUnit> unit;  // nullopt: no LengthUnit value, converted to metres
 };
 
+
+BvhChannel to_public(const Channel& c) noexcept {
+  return static_cast<BvhChannel>((c.rotation ? 3 : 0) + c.axis);
+}
+
+Channel from_public(BvhChannel c) noexcept { return Channel{is_rotation(c), axis_of(c)}; }
+
+/// A name BVH can state as the one token after ROOT / JOINT: printable, no blank, no brace.
+bool writable_name(std::string_view name) noexcept {
+  if (name.empty()) return false;
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u <= 0x20 || u == 0x7f || c == '{' || c == '}') return false;
+  }
+  return true;
+}
+
+void append_number(std::string& out, double v) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  out.append(buf.data(), res.ptr);
+}
+
 }  // namespace
 
-motion::RawMotion read_bvh(const std::string& path) {
+namespace detail {
+
+std::vector<std::size_t> checked_layout(const BvhDocument& doc, const std::string& who) {
+  auto refuse = [&](const std::string& what) { throw InputError(who + ": " + what); };
+  if (doc.joints.empty()) refuse("the document has no joints (a BVH file needs a ROOT)");
+  if (doc.joints.front().parent != -1 || doc.joints.front().end_site) {
+    refuse("the first joint, " + doc.joints.front().name + ", is not a root (parent -1, not an End Site)");
+  }
+  std::vector<std::size_t> first(doc.joints.size(), 0);
+  std::vector<std::size_t> open;  // the joints whose braces are open at joint i
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < doc.joints.size(); ++i) {
+    const BvhJoint& j = doc.joints[i];
+    if (i > 0) {
+      if (j.parent < 0) refuse("joint " + j.name + " is a second root: a BVH file holds one ROOT");
+      const auto p = static_cast<std::size_t>(j.parent);
+      if (p >= i) {
+        refuse("joint " + j.name + " has parent index " + std::to_string(p) +
+               ", not an earlier joint (the joints must be in file order)");
+      }
+      if (doc.joints[p].end_site) {
+        refuse("joint " + j.name + " is a child of an End Site (" + doc.joints[p].name +
+               "): an End Site has no children");
+      }
+      while (!open.empty() && open.back() != p) open.pop_back();
+      if (open.empty()) {
+        refuse("joint " + j.name + " follows a joint outside its parent " + doc.joints[p].name +
+               ": the joints are not a depth-first walk of the hierarchy, so braces cannot nest them");
+      }
+    }
+    open.push_back(i);
+    for (double v : j.offset) {
+      if (!std::isfinite(v)) refuse("joint " + j.name + " has an OFFSET that is not a finite number");
+    }
+    if (j.end_site && !j.channels.empty()) {
+      refuse("the End Site " + j.name + " has channels: BVH gives an End Site an OFFSET only");
+    }
+    if (j.channels.size() > 6) {
+      refuse("joint " + j.name + " has " + std::to_string(j.channels.size()) +
+             " channels: BVH states at most 6 (each of X/Y/Z position and rotation once)");
+    }
+    std::array<bool, 6> seen{};
+    for (const BvhChannel c : j.channels) {
+      const auto slot = static_cast<std::size_t>(c);
+      if (slot >= 6) refuse("joint " + j.name + " has a channel that is none of the six of BVH");
+      if (seen[slot]) {
+        refuse("joint " + j.name + " lists channel " + to_string(c) +
+               " twice: a BVH channel layout names each channel type once (a rotation "
+               "composed of more than one turn about an axis cannot be written)");
+      }
+      seen[slot] = true;
+    }
+    first[i] = count;
+    count += j.channels.size();
+  }
+  if (count == 0) refuse("the hierarchy has no CHANNELS: nothing moves");
+  if (doc.frames == 0) refuse("the document has no frames (BVH needs at least one frame line)");
+  if (doc.values.size() / count != doc.frames || doc.values.size() % count != 0) {
+    refuse(std::to_string(doc.values.size()) + " values for " + std::to_string(doc.frames) +
+           " frames × " + std::to_string(count) + " channels");
+  }
+  if (!(std::isfinite(doc.frame_time_s) && doc.frame_time_s > 0.0)) {
+    refuse("the Frame Time " + keypose::detail::to_text(doc.frame_time_s) +
+           " s is not a finite number > 0");
+  }
+  for (std::size_t k = 0; k < doc.values.size(); ++k) {
+    if (!std::isfinite(doc.values[k])) {
+      const std::size_t f = k / count;
+      const std::size_t c = k % count;
+      std::size_t i = 0;
+      while (i + 1 < doc.joints.size() && first[i + 1] <= c) ++i;
+      refuse("frame " + std::to_string(f) + ", " + doc.joints[i].name + " " +
+             to_string(doc.joints[i].channels[c - first[i]]) + ": the value " +
+             keypose::detail::to_text(doc.values[k]) + " is not a finite number");
+    }
+  }
+  return first;
+}
+
+}  // namespace detail
+
+const char* to_string(BvhChannel channel) noexcept { return channel_name(from_public(channel)); }
+
+bool is_rotation(BvhChannel channel) noexcept { return static_cast<int>(channel) >= 3; }
+
+int axis_of(BvhChannel channel) noexcept { return static_cast<int>(channel) % 3; }
+
+std::size_t BvhDocument::channel_count() const noexcept {
+  std::size_t n = 0;
+  for (const BvhJoint& j : joints) n += j.channels.size();
+  return n;
+}
+
+double BvhDocument::rate_hz() const {
+  const std::string text =
+      frame_time_text.empty() ? keypose::detail::shortest(frame_time_s) : frame_time_text;
+  return rate_from_frame_time(text, frame_time_s);
+}
+
+BvhDocument read_bvh_document(const std::string& path) {
   const std::string text = keypose::detail::read_file(path, keypose::detail::kMotionFileLimit);
   std::string_view view(text);
   if (view.substr(0, 3) == "\xEF\xBB\xBF") view.remove_prefix(3);  // UTF-8 byte-order mark
@@ -401,25 +525,14 @@ motion::RawMotion read_bvh(const std::string& path) {
   HierarchyParser parser(tokens, path);
   std::vector<Node> nodes = parser.parse();
 
-  motion::RawMotion raw;
-  raw.source = path;
-  raw.format = "bvh";
+  BvhDocument doc;
+  doc.source = path;
 
   // Channel layout of a frame line.
   std::size_t values_per_frame = 0;
-  std::size_t joints = 0;
-  std::vector<std::string> orders;
   for (Node& n : nodes) {
     n.first_value = values_per_frame;
     values_per_frame += n.channels.size();
-    if (!n.end_site) ++joints;
-    std::string order;
-    for (const Channel& c : n.channels) {
-      if (c.rotation) order += static_cast<char>('X' + c.axis);
-    }
-    if (!order.empty() && std::find(orders.begin(), orders.end(), order) == orders.end()) {
-      orders.push_back(order);
-    }
   }
   if (values_per_frame == 0) {
     fail_at_line(path, nodes.front().line, "the hierarchy declares no CHANNELS: nothing moves");
@@ -465,8 +578,7 @@ motion::RawMotion read_bvh(const std::string& path) {
                  "expected the end of the line after the frame time, found " +
                      shown(tokens.next()->text));
   }
-  raw.rate_hz = rate_from_frame_time(time_text, frame_time_s);
-  if (!(raw.rate_hz <= motion::kMaxFrameRateHz)) {
+  if (!(rate_from_frame_time(time_text, frame_time_s) <= motion::kMaxFrameRateHz)) {
     fail_at_line(path, header_line,
                  "the frame time " + shown(time_text) + " s is a rate above " +
                      keypose::detail::shortest(motion::kMaxFrameRateHz) +
@@ -475,7 +587,7 @@ motion::RawMotion read_bvh(const std::string& path) {
 
   // Frame lines: one frame per non-blank line, exactly values_per_frame numbers each. Nothing is
   // reserved from "Frames:": the lines decide how many frames there are.
-  std::vector<double> values;
+  std::vector<double>& values = doc.values;
   std::vector<std::string_view> fields;
   std::size_t frames = 0;
   detail::Line line;
@@ -515,9 +627,68 @@ motion::RawMotion read_bvh(const std::string& path) {
                      std::to_string(frames_stated) + ")");
   }
   if (frames != frames_stated) {
-    raw.warnings.push_back("'Frames:' says " + std::to_string(frames_stated) +
+    doc.warnings.push_back("'Frames:' says " + std::to_string(frames_stated) +
                            " but the file holds " + std::to_string(frames) +
                            " frame lines: all " + std::to_string(frames) + " are read");
+  }
+  if (parser.renamed_count() > 0) {
+    std::string list;
+    for (const std::string& name : parser.renamed()) list += (list.empty() ? "'" : ", '") + name + "'";
+    if (parser.renamed().size() == kMaxNamesListed) list += ", …";
+    doc.warnings.push_back("joint name " + list + " appears more than once: " +
+                           std::to_string(parser.renamed_count()) +
+                           " later joints get a suffix _2, _3 …");
+  }
+
+  doc.frames = frames;
+  doc.frames_stated = frames_stated;
+  doc.frame_time_s = frame_time_s;
+  doc.frame_time_text = std::string(time_text);
+  doc.joints.reserve(nodes.size());
+  for (Node& n : nodes) {
+    BvhJoint j;
+    j.name = std::move(n.name);
+    j.parent = n.parent;
+    j.end_site = n.end_site;
+    for (Eigen::Index k = 0; k < 3; ++k) j.offset[static_cast<std::size_t>(k)] = n.offset[k];
+    j.channels.reserve(n.channels.size());
+    for (const Channel& c : n.channels) j.channels.push_back(to_public(c));
+    doc.joints.push_back(std::move(j));
+  }
+  return doc;
+}
+
+motion::RawMotion read_bvh(const std::string& path) { return bvh_motion(read_bvh_document(path)); }
+
+motion::RawMotion bvh_motion(const BvhDocument& doc) {
+  const std::string& path = doc.source;
+  const std::vector<BvhJoint>& nodes = doc.joints;
+  const std::vector<std::size_t> first_value = detail::checked_layout(doc, path);
+  const std::size_t values_per_frame = doc.channel_count();
+  const std::size_t frames = doc.frames;
+
+  motion::RawMotion raw;
+  raw.source = path;
+  raw.format = "bvh";
+  raw.warnings = doc.warnings;
+  raw.rate_hz = doc.rate_hz();
+  if (!(raw.rate_hz <= motion::kMaxFrameRateHz)) {
+    throw InputError(path + ": the frame time " + keypose::detail::shortest(doc.frame_time_s) +
+                     " s is a rate above " + keypose::detail::shortest(motion::kMaxFrameRateHz) +
+                     " Hz: no capture system records so fast (is it in seconds?)");
+  }
+
+  std::size_t joints = 0;
+  std::vector<std::string> orders;
+  for (const BvhJoint& n : nodes) {
+    if (!n.end_site) ++joints;
+    std::string order;
+    for (const BvhChannel c : n.channels) {
+      if (is_rotation(c)) order += static_cast<char>('X' + axis_of(c));
+    }
+    if (!order.empty() && std::find(orders.begin(), orders.end(), order) == orders.end()) {
+      orders.push_back(order);
+    }
   }
 
   const std::size_t points = nodes.size();
@@ -533,14 +704,14 @@ motion::RawMotion read_bvh(const std::string& path) {
   std::vector<Vector3d> world_p(points);
   std::vector<Matrix3d> world_r(points);
   for (std::size_t f = 0; f < frames; ++f) {
-    const double* row = values.data() + f * values_per_frame;
+    const double* row = doc.values.data() + f * values_per_frame;
     for (std::size_t i = 0; i < points; ++i) {
-      const Node& n = nodes[i];
-      Vector3d t = n.offset;
+      const BvhJoint& n = nodes[i];
+      Vector3d t(n.offset[0], n.offset[1], n.offset[2]);
       Matrix3d r = Matrix3d::Identity();
       for (std::size_t k = 0; k < n.channels.size(); ++k) {
-        const Channel& c = n.channels[k];
-        const double v = row[n.first_value + k];
+        const Channel c = from_public(n.channels[k]);
+        const double v = row[first_value[i] + k];
         if (c.rotation) {
           r = r * detail::axis_rotation(c.axis, v * detail::kRadiansPerDegree);
         } else {
@@ -566,14 +737,6 @@ motion::RawMotion read_bvh(const std::string& path) {
       const auto p = static_cast<std::size_t>(nodes[i].parent);
       raw.bones.push_back(motion::Bone{motion::BoneEnd{p, p}, motion::BoneEnd{i, i}});
     }
-  }
-  if (parser.renamed_count() > 0) {
-    std::string list;
-    for (const std::string& name : parser.renamed()) list += (list.empty() ? "'" : ", '") + name + "'";
-    if (parser.renamed().size() == kMaxNamesListed) list += ", …";
-    raw.warnings.push_back("joint name " + list + " appears more than once: " +
-                           std::to_string(parser.renamed_count()) +
-                           " later joints get a suffix _2, _3 …");
   }
 
   // Unit: BVH states none. Guess from the standing height: the median over frames of the
@@ -685,8 +848,9 @@ motion::RawMotion read_bvh(const std::string& path) {
       {"end_sites", std::to_string(points - joints)},
       {"channels_per_frame", std::to_string(values_per_frame)},
       {"rotation_orders", order_list.empty() ? "none" : order_list},
-      {"frames_stated", std::to_string(frames_stated)},
-      {"frame_time_s", std::string(time_text)},
+      {"frames_stated", std::to_string(doc.frames_stated)},
+      {"frame_time_s", doc.frame_time_text.empty() ? keypose::detail::shortest(doc.frame_time_s)
+                                                   : doc.frame_time_text},
       {"length_unit", std::string(guess->label) + " (guessed)"},
       {"metres_per_unit", keypose::detail::shortest(guess->metres_per_unit)},
       {"standing_height_file_units", to_text(height)},
@@ -697,6 +861,79 @@ motion::RawMotion read_bvh(const std::string& path) {
                                                raw.names[(*raw.heading_pair)[1]]);
   }
   return raw;
+}
+
+void write_bvh(const std::string& path, const BvhDocument& doc) {
+  detail::checked_layout(doc, path);
+  for (const BvhJoint& j : doc.joints) {
+    if (!j.end_site && !writable_name(j.name)) {
+      throw InputError(path + ": the joint name " + shown(j.name) +
+                       " cannot be written: a BVH name is one token (no blanks, braces or "
+                       "control characters) after ROOT or JOINT");
+    }
+  }
+  const std::size_t count = doc.channel_count();
+  std::string out;
+  out.reserve(doc.joints.size() * 96 + doc.values.size() * 12 + 64);
+  out += "HIERARCHY\n";
+  std::vector<std::size_t> open;
+  auto indent = [&](std::size_t depth) { out.append(depth, '\t'); };
+  auto close_to = [&](std::size_t depth) {
+    while (open.size() > depth) {
+      open.pop_back();
+      indent(open.size());
+      out += "}\n";
+    }
+  };
+  for (std::size_t i = 0; i < doc.joints.size(); ++i) {
+    const BvhJoint& j = doc.joints[i];
+    if (j.parent >= 0) {
+      const auto p = static_cast<std::size_t>(j.parent);
+      std::size_t depth = open.size();
+      while (depth > 0 && open[depth - 1] != p) --depth;
+      close_to(depth);
+    }
+    indent(open.size());
+    if (j.parent < 0) {
+      out += "ROOT " + j.name + "\n";
+    } else if (j.end_site) {
+      out += "End Site\n";
+    } else {
+      out += "JOINT " + j.name + "\n";
+    }
+    indent(open.size());
+    out += "{\n";
+    open.push_back(i);
+    indent(open.size());
+    out += "OFFSET";
+    for (const double v : j.offset) {
+      out += ' ';
+      append_number(out, v);
+    }
+    out += '\n';
+    if (!j.end_site) {
+      indent(open.size());
+      out += "CHANNELS " + std::to_string(j.channels.size());
+      for (const BvhChannel c : j.channels) {
+        out += ' ';
+        out += to_string(c);
+      }
+      out += '\n';
+    }
+  }
+  close_to(0);
+  out += "MOTION\nFrames: " + std::to_string(doc.frames) + "\nFrame Time: ";
+  append_number(out, doc.frame_time_s);
+  out += '\n';
+  for (std::size_t f = 0; f < doc.frames; ++f) {
+    const double* row = doc.values.data() + f * count;
+    for (std::size_t k = 0; k < count; ++k) {
+      if (k > 0) out += ' ';
+      append_number(out, row[k]);
+    }
+    out += '\n';
+  }
+  keypose::detail::write_file_atomically(path, out);
 }
 
 }  // namespace keypose::io
