@@ -26,6 +26,7 @@
 
 #include "core/atomic_file_internal.hpp"
 #include "core/text_internal.hpp"
+#include "io/bvh_internal.hpp"
 #include "io/kinematics_internal.hpp"
 #include "keypose/error.hpp"
 
@@ -590,9 +591,24 @@ fs::path find_asf(const fs::path& amc, const std::string& asf_path) {
   throw InputError(msg);
 }
 
-}  // namespace
+/// An AMC take and its skeleton, as the files state them (values in file units and angles).
+struct AmcTake {
+  Skeleton sk;
+  std::string asf_name;
+  std::size_t bones = 0;
+  std::size_t points = 0;
+  std::vector<std::size_t> first_value;  // where each bone's values start on a frame's row
+  std::size_t per_frame = 0;
+  std::vector<double> values;  // frames × per_frame: the root's (in :root order), then each bone's
+  std::size_t frames = 0;
+  std::size_t first_number = 0;
+  bool degrees = true;
+  bool fully_specified = false;
+  double rate_hz = 120.0;
+  std::vector<std::string> warnings;
+};
 
-motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::string& asf_path) {
+AmcTake parse_amc(const std::string& path, double rate_hz, const std::string& asf_path) {
   if (rate_hz == 0.0) rate_hz = 120.0;  // ReadOptions' "0 = the format's default"
   if (!std::isfinite(rate_hz) || rate_hz < 0.0 || rate_hz > 10000.0) {
     throw OptionError("rate_hz: the AMC frame rate must be in (0, 10000] Hz, got " +
@@ -758,6 +774,41 @@ motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::s
                        ": each file's angles are read in its own unit");
   }
 
+  AmcTake take;
+  take.sk = std::move(sk);
+  take.asf_name = asf_name;
+  take.bones = bones;
+  take.points = points;
+  take.first_value = std::move(first_value);
+  take.per_frame = per_frame;
+  take.values = std::move(values);
+  take.frames = frames;
+  take.first_number = first_number;
+  take.degrees = degrees;
+  take.fully_specified = fully_specified;
+  take.rate_hz = rate_hz;
+  take.warnings = std::move(warnings);
+  return take;
+}
+
+}  // namespace
+
+motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::string& asf_path) {
+  AmcTake take = parse_amc(path, rate_hz, asf_path);
+  const Skeleton& sk = take.sk;
+  const std::string& asf_name = take.asf_name;
+  const std::size_t bones = take.bones;
+  const std::size_t points = take.points;
+  const std::vector<std::size_t>& first_value = take.first_value;
+  const std::size_t per_frame = take.per_frame;
+  const std::vector<double>& values = take.values;
+  const std::size_t frames = take.frames;
+  const std::size_t first_number = take.first_number;
+  const bool degrees = take.degrees;
+  const bool fully_specified = take.fully_specified;
+  rate_hz = take.rate_hz;
+  std::vector<std::string>& warnings = take.warnings;
+
   // Forward kinematics in ASF length units, then × metres per unit.
   const double to_rad = degrees ? detail::kRadiansPerDegree : 1.0;
   const double metres_per_unit = kMetresPerInch / sk.length_multiplier;
@@ -860,6 +911,153 @@ motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::s
   };
   raw.warnings = std::move(warnings);
   return raw;
+}
+
+BvhDocument amc_to_bvh(const std::string& path, double rate_hz, const std::string& asf_path) {
+  const AmcTake take = parse_amc(path, rate_hz, asf_path);
+  const Skeleton& sk = take.sk;
+  for (const AsfBone& b : sk.bones) {
+    for (const Dof d : b.dofs) {
+      if (d == Dof::tx || d == Dof::ty || d == Dof::tz || d == Dof::l) {
+        throw InputError(take.asf_name + ": line " + std::to_string(b.line) + ": bone " + b.name +
+                         " has a translation or length dof: the BVH conversion takes rotation dofs "
+                         "on bones (and translations on the root) only");
+      }
+    }
+  }
+  const double to_rad = take.degrees ? detail::kRadiansPerDegree : 1.0;
+
+  // Joints, depth first from the root in :hierarchy order; a leaf bone ends in an End Site.
+  BvhDocument doc;
+  doc.source = path;
+  BvhJoint root;
+  root.name = "root";
+  for (Eigen::Index k = 0; k < 3; ++k) root.offset[static_cast<std::size_t>(k)] = sk.root_position[k];
+  root.channels = {BvhChannel::x_position, BvhChannel::y_position, BvhChannel::z_position};
+  // R_root = O · R_o3 · R_o2 · R_o1 for :root order o1 o2 o3: channels o3 o2 o1, then the axes
+  // the order leaves out.
+  std::array<int, 3> root_axes{};
+  std::size_t root_rotations = 0;
+  std::array<bool, 3> listed{};
+  for (auto it = sk.root_order.rbegin(); it != sk.root_order.rend(); ++it) {
+    const int a = *it == Dof::rx ? 0 : *it == Dof::ry ? 1 : *it == Dof::rz ? 2 : -1;
+    if (a < 0 || listed[static_cast<std::size_t>(a)]) continue;
+    listed[static_cast<std::size_t>(a)] = true;
+    root_axes[root_rotations++] = a;
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!listed[static_cast<std::size_t>(a)]) root_axes[root_rotations++] = a;
+  }
+  for (const int a : root_axes) root.channels.push_back(static_cast<BvhChannel>(3 + a));
+  doc.joints.push_back(std::move(root));
+
+  struct Placed {
+    std::size_t bone;
+    std::size_t joint;  // its BVH joint
+    std::array<int, 3> axes{};
+    bool rotates = false;
+  };
+  std::vector<Placed> placed;
+  std::vector<std::pair<std::size_t, std::ptrdiff_t>> stack;  // bone, its parent's BVH joint
+  for (auto it = sk.root_children.rbegin(); it != sk.root_children.rend(); ++it) stack.emplace_back(*it, 0);
+  while (!stack.empty()) {
+    const auto [b, parent] = stack.back();
+    stack.pop_back();
+    const AsfBone& bone = sk.bones[b];
+    BvhJoint j;
+    j.name = bone.name;
+    j.parent = parent;
+    Placed pl{b, doc.joints.size(), {bone.axis_order[2], bone.axis_order[1], bone.axis_order[0]}, false};
+    for (const Dof d : bone.dofs) pl.rotates = pl.rotates || d == Dof::rx || d == Dof::ry || d == Dof::rz;
+    if (pl.rotates) {
+      for (const int a : pl.axes) j.channels.push_back(static_cast<BvhChannel>(3 + a));
+    }
+    doc.joints.push_back(std::move(j));
+    placed.push_back(pl);
+    const auto here = static_cast<std::ptrdiff_t>(pl.joint);
+    if (bone.children.empty()) {
+      BvhJoint end;
+      end.name = bone.name + "_end";
+      end.parent = here;
+      end.end_site = true;
+      doc.joints.push_back(std::move(end));
+    }
+    for (auto c = bone.children.rbegin(); c != bone.children.rend(); ++c) stack.emplace_back(*c, here);
+  }
+  // Offsets: a joint sits at its parent bone's end, an End Site at its bone's end.
+  std::vector<std::ptrdiff_t> bone_of_joint(doc.joints.size(), -1);
+  for (const Placed& pl : placed) bone_of_joint[pl.joint] = static_cast<std::ptrdiff_t>(pl.bone);
+  for (BvhJoint& j : doc.joints) {
+    if (j.parent <= 0) continue;
+    const auto pb = bone_of_joint[static_cast<std::size_t>(j.parent)];
+    const AsfBone& p = sk.bones[static_cast<std::size_t>(pb)];
+    const Vector3d v = p.direction * p.length;
+    for (Eigen::Index k = 0; k < 3; ++k) j.offset[static_cast<std::size_t>(k)] = v[k];
+  }
+
+  // Values: the root's position and rotation, and each bone's local rotation C · M · C⁻¹
+  // (BVH's world(parent)⁻¹ · world(bone)), as angles nearest the previous frame's.
+  const std::size_t count = doc.channel_count();
+  std::vector<std::size_t> first(doc.joints.size(), 0);
+  for (std::size_t i = 1; i < doc.joints.size(); ++i) {
+    first[i] = first[i - 1] + doc.joints[i - 1].channels.size();
+  }
+  const Matrix3d orientation = ordered_rotation(sk.root_orientation, sk.root_axis_order);
+  doc.frames = take.frames;
+  doc.values.assign(take.frames * count, 0.0);
+  std::array<double, 3> reference{};
+  for (std::size_t f = 0; f < take.frames; ++f) {
+    const double* row = take.values.data() + f * take.per_frame;
+    double* out = doc.values.data() + f * count;
+    const double* previous = f > 0 ? out - count : nullptr;
+    Vector3d root_p = sk.root_position;
+    Matrix3d root_m = Matrix3d::Identity();
+    for (std::size_t k = 0; k < sk.root_order.size(); ++k) {
+      const double v = row[k];
+      switch (sk.root_order[k]) {
+        case Dof::tx: root_p.x() += v; break;
+        case Dof::ty: root_p.y() += v; break;
+        case Dof::tz: root_p.z() += v; break;
+        case Dof::rx: root_m = detail::axis_rotation(0, v * to_rad) * root_m; break;
+        case Dof::ry: root_m = detail::axis_rotation(1, v * to_rad) * root_m; break;
+        case Dof::rz: root_m = detail::axis_rotation(2, v * to_rad) * root_m; break;
+        case Dof::l: break;
+      }
+    }
+    for (Eigen::Index k = 0; k < 3; ++k) out[k] = root_p[k];
+    for (std::size_t k = 0; k < 3; ++k) reference[k] = previous != nullptr ? previous[3 + k] : 0.0;
+    detail::channel_angles(orientation * root_m, root_axes.data(), 3, reference.data(), out + 3);
+    for (const Placed& pl : placed) {
+      if (!pl.rotates) continue;
+      const AsfBone& bone = sk.bones[pl.bone];
+      const double* v = row + take.first_value[pl.bone];
+      Vector3d rot = Vector3d::Zero();
+      for (std::size_t k = 0; k < bone.dofs.size(); ++k) {
+        switch (bone.dofs[k]) {
+          case Dof::rx: rot.x() = v[k] * to_rad; break;
+          case Dof::ry: rot.y() = v[k] * to_rad; break;
+          case Dof::rz: rot.z() = v[k] * to_rad; break;
+          default: break;
+        }
+      }
+      const Matrix3d local = bone.c * ordered_rotation(rot, bone.axis_order) * bone.c_inv;
+      double* angles = out + first[pl.joint];
+      for (std::size_t k = 0; k < 3; ++k) reference[k] = previous != nullptr ? previous[first[pl.joint] + k] : 0.0;
+      detail::channel_angles(local, pl.axes.data(), 3, reference.data(), angles);
+    }
+  }
+  doc.frame_time_s = 1.0 / take.rate_hz;
+  doc.frames_stated = take.frames;
+  doc.warnings = take.warnings;
+  using keypose::detail::to_text;
+  doc.warnings.push_back("BVH states no length unit: written in the ASF's units (one unit = " +
+                         to_text(kMetresPerInch / sk.length_multiplier) +
+                         " m); BVH readers guess the unit (keypose's from the skeleton's height)");
+  if (take.first_number != 1) {
+    doc.warnings.push_back("the AMC's first frame is number " + std::to_string(take.first_number) +
+                           ": BVH stores no start time, the BVH starts at 0 s");
+  }
+  return doc;
 }
 
 }  // namespace keypose::io

@@ -120,8 +120,42 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
   return raw;
 }
 
+BvhDocument read_as_bvh(const std::string& path, const ReadOptions& options) {
+  options.validate();
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path + ": no such file or folder");
+  const MotionFormat format = detect_format(path);
+  if (!options.asf_path.empty() && format != MotionFormat::amc) {
+    throw OptionError("asf_path: a skeleton file goes with an .amc motion, not with " + path);
+  }
+  if (format == MotionFormat::amc) {
+    return amc_to_bvh(path, options.rate_hz > 0.0 ? options.rate_hz : kAmcDefaultRate_hz,
+                      options.asf_path);
+  }
+  if (format != MotionFormat::bvh) {
+    throw InputError(path + ": a " + std::string(to_string(format)) +
+                     " motion holds points, not a skeleton hierarchy: BVH is written from a .bvh "
+                     "or an .amc (with its .asf)");
+  }
+  BvhDocument doc = read_bvh_document(path);
+  if (options.rate_hz > 0.0 && options.rate_hz != doc.rate_hz()) {
+    doc.warnings.push_back("frame rate " + keypose::detail::shortest(options.rate_hz) +
+                           " Hz given, replacing the file's " + keypose::detail::shortest(doc.rate_hz()) +
+                           " Hz (Frame Time " + keypose::detail::shortest(1.0 / options.rate_hz) + " s)");
+    doc.frame_time_s = 1.0 / options.rate_hz;
+    doc.frame_time_text.clear();
+  }
+  return doc;
+}
+
 std::vector<std::string> write_motion(const std::string& path, const motion::RawMotion& motion) {
   const std::string ext = lower_extension(fs::path(path));
+  if (ext == ".bvh") {
+    throw InputError(path + ": cannot write points as BVH (" + std::to_string(motion.names.size()) +
+                     " points of " + motion.source +
+                     ", no skeleton hierarchy: write_bvh writes a BvhDocument, from a .bvh or an "
+                     ".amc); writable: .trc, .c3d, .csv");
+  }
   if (ext == ".trc") return write_trc(path, motion);
   if (ext == ".c3d") {
     write_c3d(path, motion);
@@ -133,7 +167,7 @@ std::vector<std::string> write_motion(const std::string& path, const motion::Raw
   }
   throw InputError(path + ": cannot write motion as " +
                    (ext.empty() ? std::string("a file without extension") : "\"" + ext + "\"") +
-                   "; writable: .trc, .c3d, .csv");
+                   "; writable: .trc, .c3d, .csv (and .bvh from a .bvh or .amc)");
 }
 
 std::string describe_json(const motion::RawMotion& m) {

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -35,6 +36,7 @@
 #include "keypose/demo/score.hpp"
 #include "keypose/demo/synth.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/bvh.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
 #include "keypose/pause/weights.hpp"
@@ -576,7 +578,37 @@ struct ConvertFlags {
   std::string up_axis;  // with --y-up: the file's up axis; "" = the file's, checked against the data
 };
 
+// BVH out: the hierarchy is written as it is (from a .bvh, or built from an .amc's skeleton).
+int run_convert_bvh(const std::string& in, const std::string& out, const ConvertFlags& flags) {
+  if (flags.y_up) {
+    throw keypose::OptionError("--y-up: a BVH is written with its hierarchy as it is; --y-up turns "
+                               "point outputs (.trc, .c3d, .csv)");
+  }
+  std::error_code ec;
+  if (std::filesystem::exists(in, ec)) {
+    const keypose::io::MotionFormat format = keypose::io::detect_format(in);
+    if (format != keypose::io::MotionFormat::bvh && format != keypose::io::MotionFormat::amc) {
+      throw keypose::InputError(out + ": cannot write BVH from " + in + ": a " +
+                                keypose::io::to_string(format) +
+                                " motion holds points, not a skeleton hierarchy (BVH is written "
+                                "from a .bvh or an .amc with its .asf)");
+    }
+  }
+  const keypose::io::BvhDocument doc = keypose::io::read_as_bvh(in, flags.read.options());
+  keypose::io::write_bvh(out, doc);
+  for (const auto& w : doc.warnings) std::fprintf(stderr, "keypose convert: warning: %s\n", w.c_str());
+  std::size_t joints = 0;
+  for (const auto& j : doc.joints) joints += j.end_site ? 0 : 1;
+  std::printf("wrote    %s: %s at %g Hz, %s, %s per frame, from %s\n", out.c_str(),
+              count_of(doc.frames, "frame").c_str(), doc.rate_hz(), count_of(joints, "joint").c_str(),
+              count_of(doc.channel_count(), "channel").c_str(), in.c_str());
+  return kExitOk;
+}
+
 int run_convert(const std::string& in, const std::string& out, const ConvertFlags& flags) {
+  std::string ext = std::filesystem::path(out).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".bvh") return run_convert_bvh(in, out, flags);
   keypose::motion::RawMotion raw = keypose::io::read_motion(in, flags.read.options());
   std::string turned;
   if (flags.y_up) {
@@ -981,7 +1013,7 @@ static int run(int argc, char** argv) {
   std::string convert_in, convert_out;
   ConvertFlags convert_flags;
   convert->add_option("IN", convert_in, "A dance folder, .c3d, .bvh, .amc, .trc or .csv")->required();
-  convert->add_option("OUT", convert_out, "The file to write: .trc, .c3d or .csv (written all or nothing)")
+  convert->add_option("OUT", convert_out, "The file to write: .trc, .c3d, .csv, or .bvh from a .bvh or .amc (written all or nothing)")
       ->required();
   convert_flags.read.add_to(*convert);
   auto* y_up = convert->add_flag("--y-up", convert_flags.y_up,
@@ -998,7 +1030,8 @@ static int run(int argc, char** argv) {
       "Nothing is prepared (no unit conversion, no gap filling, no filter): gaps stay gaps. Only\n"
       "--y-up changes the numbers, by a rotation. TRC and CSV do not record the up axis (readers\n"
       "assume y and `keypose analyze` checks it against the data); CSV names its unit in its\n"
-      "columns (LFHD_x_mm).");
+      "columns (LFHD_x_mm). BVH is written from a .bvh (the same hierarchy, channels, values and\n"
+      "Frame Time) or an .amc with its .asf (docs/formats.md, \"AMC → BVH\"), never from points.");
 
   // demo
   auto* demo = app.add_subcommand(

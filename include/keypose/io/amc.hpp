@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "keypose/io/bvh.hpp"
 #include "keypose/motion/clip.hpp"
 
 namespace keypose::io {
@@ -44,5 +45,26 @@ namespace keypose::io {
 /// [0, 10000] Hz.
 motion::RawMotion read_amc(const std::string& path, double rate_hz = 120.0,
                            const std::string& asf_path = "");
+
+/// The AMC take (with its skeleton, found as read_amc finds it) as an equivalent BVH document:
+/// read_bvh of it gives the same world positions as read_amc (docs/formats.md, "AMC → BVH").
+///
+/// Joints: ROOT "root" (OFFSET :root position; channels Xposition Yposition Zposition and three
+/// rotations, the :root order's in reverse, e.g. "RX RY RZ" → Zrotation Yrotation Xrotation),
+/// then one JOINT per bone, depth first in :hierarchy order, named by the bone, at its parent
+/// bone's end (OFFSET = parent direction · length, rest pose); a bone with children ends where
+/// they start, a leaf in an End Site (OFFSET = direction · length). A bone with rotation dofs
+/// gets three rotation channels in its axis order reversed ("axis … XYZ" → Zrotation Yrotation
+/// Xrotation), valued so that their rotation is the bone's C · M · C⁻¹ (read_amc's terms),
+/// each angle the 360°-equivalent nearest the previous frame's; a bone without dofs gets
+/// "CHANNELS 0". The root's rotation channels state O · M_root. So the AMC point "root" is the
+/// BVH joint root, and the AMC point of bone b (its end) is the first child of BVH joint b
+/// (a joint, or the End Site "b_end").
+/// Lengths stay in ASF units (BVH states none; a warning says the metres per unit), angles in
+/// degrees; Frame Time 1 / rate_hz.
+///
+/// Throws what read_amc throws, and InputError (naming the ASF and the bone's line) for a bone
+/// with a translation or length dof (tx, ty, tz, l): refused rather than approximated.
+BvhDocument amc_to_bvh(const std::string& path, double rate_hz = 120.0, const std::string& asf_path = "");
 
 }  // namespace keypose::io

@@ -8,6 +8,8 @@
 
 namespace keypose::io {
 
+struct BvhDocument;  // keypose/io/bvh.hpp
+
 enum class MotionFormat { dance_folder, c3d, bvh, amc, trc, csv };
 const char* to_string(MotionFormat format) noexcept;
 
@@ -28,7 +30,15 @@ struct ReadOptions {
 /// Reads any supported motion as stored.
 motion::RawMotion read_motion(const std::string& path, const ReadOptions& options = {});
 
-/// Writes a motion by the extension of `path`: .trc, .c3d or .csv. Throws InputError for others.
+/// A motion with a skeleton hierarchy as a BVH document, for writing BVH (`keypose convert X.bvh`):
+/// a .bvh as it is (read_bvh_document; options.rate_hz > 0 replaces its Frame Time, with a
+/// warning), an .amc with its .asf by amc_to_bvh (rate_hz 0 = 120 Hz). Throws InputError for
+/// the point formats (dance folder, C3D, TRC, CSV: no hierarchy to write) and OptionError for
+/// an asf_path with anything but an .amc.
+BvhDocument read_as_bvh(const std::string& path, const ReadOptions& options = {});
+
+/// Writes a motion by the extension of `path`: .trc, .c3d or .csv. Throws InputError for others
+/// (.bvh included: points have no hierarchy; write_bvh writes a BvhDocument).
 /// Returns warnings about what the written format cannot say as the motion does (write_trc).
 std::vector<std::string> write_motion(const std::string& path, const motion::RawMotion& motion);
 
