@@ -99,7 +99,7 @@ void bind_retime(py::module_& m) {
       py::arg("input"), py::kw_only(), py::arg("to") = py::none(), py::arg("tempo_bpm") = py::none(),
       py::arg("start_beat") = py::none(), py::arg("truncate") = false, py::arg("out_rate_hz") = 0.0,
       py::arg("audio") = py::none(), py::arg("out") = py::none(), py::arg("report") = "html",
-      ("retime(input, *, to=None, tempo_bpm=None, start_beat=None, truncate=False, out_rate_hz=0.0, "
+      "retime(input, *, to=None, tempo_bpm=None, start_beat=None, truncate=False, out_rate_hz=0.0, "
        "audio=None, out=None, report='html', **options) -> dict\n\n"
        "Moves a dance onto other music beat for beat, as `keypose retime` does (docs/retime.md): "
        "`input` a motion with its song (`audio`) or an analysis folder; `to` the new song or "
@@ -108,8 +108,7 @@ void bind_retime(py::module_& m) {
        "time of frame 0), source_frames (the input frame each output frame shows), the map's knots "
        "and the keyposes' new times (arrays source_s, target_s), the tempo ratio, start_beat and "
        "warnings. With `out`, also writes what `keypose retime --out OUT` writes (its paths in "
-       "'written').\n\nOptions (those of analyze(), for the analyses of the input and the result).")
-          .c_str());
+       "'written').\n\nOptions (those of analyze(), for the analyses of the input and the result).");
 }
 
 }  // namespace keypose::python

@@ -18,6 +18,8 @@
 #include "core/text_internal.hpp"
 #include "keypose/beat/tracker.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/amc.hpp"
+#include "keypose/io/bvh.hpp"
 #include "keypose/sync/level.hpp"
 #include "retime/resample_internal.hpp"
 
@@ -85,9 +87,18 @@ pipeline::AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string&
     throw InputError(file.string() + ": input.motion.source: expected the motion's path");
   }
   motion = source.get<std::string>();
+  std::error_code ec;
+  if (!fs::exists(motion, ec)) {
+    throw InputError(file.string() + ": input.motion.source: " + motion +
+                     " does not exist (a relative path is taken from the current folder)");
+  }
   pipeline::AnalyzeSettings s;
   const json& audio = at(input, "audio", "input.");
   if (audio.contains("path") && audio["path"].is_string()) s.audio = audio["path"].get<std::string>();
+  if (!s.audio.empty() && !fs::exists(s.audio, ec)) {
+    throw InputError(file.string() + ": input.audio.path: " + s.audio +
+                     " does not exist (a relative path is taken from the current folder)");
+  }
   const json& o = at(doc, "options", "");
   auto num = [&](const char* key, double& field) {
     if (o.contains(key) && o[key].is_number()) field = o[key].get<double>();
@@ -198,6 +209,16 @@ Result retime(const std::string& input, const Options& options) {
     throw InputError(options.to_song + ": no such song file");
   }
 
+  // A skeleton whose channels cannot be resampled as rotations is refused before the analysis.
+  std::optional<io::BvhDocument> doc;
+  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc) {
+    const io::ReadOptions read = settings.options().read;
+    doc = out.format == io::MotionFormat::bvh ? io::read_bvh_document(motion_path)
+                                              : io::amc_to_bvh(motion_path, read.rate_hz > 0.0 ? read.rate_hz : 120.0,
+                                                               read.asf_path);
+    (void)io::resample_bvh(*doc, {0.0}, doc->frame_time_s);
+  }
+
   // The dance: its analysis (beats, keyposes, the clock) and its motion as stored.
   const pipeline::AnalyzeResult r = analyse(motion_path, settings);
   if (r.keyposes.keyposes.empty()) {
@@ -297,6 +318,10 @@ Result retime(const std::string& input, const Options& options) {
 
   // The output frames: rate, first frame's song time, count.
   const bool folder = out.format == io::MotionFormat::dance_folder;
+  if (folder && options.rate_hz > 0.0 && options.rate_hz != io::kDanceFolderRateHz) {
+    throw OptionError("--out-rate-hz: a dance folder is written at its format's 25 Hz, got " +
+                      ::keypose::detail::to_text(options.rate_hz) + " (convert the input to .c3d, .trc or .csv for another rate)");
+  }
   out.rate_hz = options.rate_hz > 0.0 ? options.rate_hz : folder ? io::kDanceFolderRateHz : read_rate;
   const double last_source_s = static_cast<double>(raw.frames - 1) / read_rate;
   double start_song_s = map.target_at(0.0);
@@ -347,6 +372,18 @@ Result retime(const std::string& input, const Options& options) {
     }
   }
 
+  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc) {
+    // A skeleton: its channels resampled (rotations as quaternions), its points from them.
+    std::vector<double> times(out.source_frames.size());
+    for (std::size_t i = 0; i < times.size(); ++i) times[i] = out.source_frames[i] * doc->frame_time_s;
+    out.bvh = io::resample_bvh(*doc, times, 1.0 / out.rate_hz);
+    out.bvh->source.clear();
+    out.motion = io::bvh_motion(*out.bvh);
+    out.motion.source = motion_path;
+    out.motion.audio_offset_s = out.audio_offset_s;
+    out.motion.audio_path = out.song;
+    return out;
+  }
   out.motion = detail::resample_positions(raw, out.source_frames, out.rate_hz);
   out.motion.audio_offset_s = out.audio_offset_s;
   out.motion.audio_path = out.song;

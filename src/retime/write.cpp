@@ -15,6 +15,7 @@
 #include "demo/music_internal.hpp"
 #include "keypose/audio/decode.hpp"
 #include "keypose/error.hpp"
+#include "keypose/io/bvh.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
 
@@ -69,8 +70,10 @@ std::string write_motion_into(const Result& r, const fs::path& dir, const std::s
     if (ec) throw InputError(song + ": cannot be copied into " + folder.string() + ": " + ec.message());
     return folder.string();
   }
-  if (r.format == io::MotionFormat::bvh || r.format == io::MotionFormat::amc) {
-    throw InputError(r.input + ": retiming a skeleton (BVH, AMC) needs the BVH writer, which this build lacks");
+  if (r.bvh) {
+    const fs::path file = dir / "motion.bvh";
+    io::write_bvh(file.string(), *r.bvh);
+    return file.string();
   }
   const fs::path file = dir / (std::string("motion") + extension_of(r.format));
   io::write_motion(file.string(), r.motion);

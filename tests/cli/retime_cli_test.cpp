@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -38,6 +39,20 @@ const DemoDance& dance() {
 }
 
 nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(test::read_text(p)); }
+
+// A mono click track at 120 BPM, 44.1 kHz: `beats` clicks, one every 0.5 s from 0.
+fs::path clicks(const TempDir& dir, const std::string& name, int beats, double seconds) {
+  std::vector<float> x(static_cast<std::size_t>(44100.0 * seconds), 0.0f);
+  for (int b = 0; b < beats; ++b) {
+    for (std::size_t i = 0; i < 400; ++i) {
+      const auto at = static_cast<std::size_t>(b) * 22050 + i;
+      if (at < x.size()) x[at] = 0.8f * std::exp(-static_cast<float>(i) / 60.0f) * ((i % 7) < 3 ? 1.0f : -1.0f);
+    }
+  }
+  const fs::path p = dir / name;
+  audio::write_wav(p.string(), x, 1, 44100.0);
+  return p;
+}
 
 TEST(RetimeCli, WritesTheMotionItsAnalysisAndTheMap) {
   TempDir out;
@@ -101,15 +116,8 @@ TEST(RetimeCli, BadInputIsRefusedWithNothingWritten) {
   const std::string in = q(dance().folder);
   const fs::path silence = out / "silence.wav";
   audio::write_wav(silence.string(), std::vector<float>(44100 * 20, 0.0f), 1, 44100.0);
-  const fs::path short_song = out / "short.wav";
-  {
-    // Four seconds of clicks at 120 BPM: 8 beats, fewer than the dance's 40-odd.
-    std::vector<float> clicks(44100 * 4, 0.0f);
-    for (int b = 0; b < 8; ++b) {
-      for (int i = 0; i < 400; ++i) clicks[static_cast<std::size_t>(b * 22050 + i)] = 0.8f * std::exp(-i / 60.0f) * ((i % 7) < 3 ? 1.0f : -1.0f);
-    }
-    audio::write_wav(short_song.string(), clicks, 1, 44100.0);
-  }
+  // Four seconds of clicks at 120 BPM: 8 beats, fewer than the dance's 40-odd.
+  const fs::path short_song = clicks(out, "short.wav", 8, 4.0);
   struct Case {
     std::string args;
     int code;
@@ -151,12 +159,7 @@ TEST(RetimeCli, BadInputIsRefusedWithNothingWritten) {
 
 TEST(RetimeCli, TruncateCutsTheDanceAfterTheNewSongsLastBeat) {
   TempDir out;
-  std::vector<float> clicks(44100 * 6, 0.0f);
-  for (int b = 0; b < 12; ++b) {
-    for (int i = 0; i < 400; ++i) clicks[static_cast<std::size_t>(b * 22050 + i)] = 0.8f * std::exp(-i / 60.0f) * ((i % 7) < 3 ? 1.0f : -1.0f);
-  }
-  const fs::path song = out / "short.wav";
-  audio::write_wav(song.string(), clicks, 1, 44100.0);
+  const fs::path song = clicks(out, "short.wav", 12, 6.0);
   const auto r = run_cli("retime " + q(dance().folder) + " --to " + q(song) +
                          " --start-beat 0 --truncate --report none --out " + q(out / "r"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -164,6 +167,47 @@ TEST(RetimeCli, TruncateCutsTheDanceAfterTheNewSongsLastBeat) {
   const auto map = read_json(out / "r" / "retime.json");
   EXPECT_LE(map["knots"].size(), 12u);
   EXPECT_LT(map["frames"].get<std::size_t>(), 25u * 8u);
+}
+
+
+TEST(RetimeCli, AMotionWithoutKeyposesAndABvhTheWriterCannotStateAreRefused) {
+  TempDir out;
+  // A click track, and a dancer who never stops: points circling at a constant speed.
+  const fs::path song = clicks(out, "clicks.wav", 24, 12.0);
+  motion::RawMotion m;
+  m.rate_hz = 50.0;
+  m.frames = 500;
+  for (int p = 0; p < 8; ++p) m.names.push_back("p" + std::to_string(p));
+  for (std::size_t i = 0; i < m.frames; ++i) {
+    const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / 97.0;
+    for (int p = 0; p < 8; ++p) {
+      m.positions.insert(m.positions.end(), {std::cos(a + p) * (0.2 + 0.1 * p), 0.2 * p, std::sin(a + p) * (0.2 + 0.1 * p)});
+    }
+  }
+  const fs::path csv = out / "circling.csv";
+  io::write_motion(csv.string(), m);
+  auto r = run_cli("retime " + q(csv) + " --audio " + q(song) + " --tempo-bpm 110 --report none --out " + q(out / "r"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("no keyposes"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("circling.csv"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "r"));
+
+  // A BVH joint with two rotation channels: the rotation between two of its poses is in general
+  // not one it can state, so it cannot be resampled as a rotation.
+  std::string bvh =
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      "  JOINT Knee\n  {\n    OFFSET 0 -40 0\n    CHANNELS 2 Zrotation Xrotation\n"
+      "    End Site\n    {\n      OFFSET 0 -40 0\n    }\n  }\n}\nMOTION\nFrames: 300\nFrame Time: 0.02\n";
+  for (int i = 0; i < 300; ++i) {
+    const double hold = (i % 25) < 8 ? 0.0 : static_cast<double>(i % 25);
+    bvh += std::to_string(0.3 * i) + " 90 0 0 " + std::to_string(hold) + " 0 " + std::to_string(2.0 * hold) + " 5\n";
+  }
+  test::write_text(out / "two.bvh", bvh);
+  r = run_cli("retime " + q(out / "two.bvh") + " --audio " + q(song) + " --tempo-bpm 110 --report none --out " + q(out / "r"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("two.bvh"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("two of its poses"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "r"));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 
 #include "keypose/audio/decode.hpp"
 #include "keypose/demo/synth.hpp"
+#include "keypose/io/bvh.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
 #include "keypose/retime/write.hpp"
@@ -201,6 +203,132 @@ TEST(Retime, EveryKeyposeLandsWithinHalfAFrameOfItsNewBeatAndTheMapNeverRunsBack
     EXPECT_GT(step, 0.0) << "frame " << i;
     EXPECT_NEAR(step, r.source_rate_hz / r.rate_hz / r.tempo_ratio, 0.05) << "frame " << i;
   }
+}
+
+
+// ---- A skeleton (BVH), and the feet of a real dance ------------------------------------------
+
+// A click track: `beats` clicks every 60 / bpm s from 0.25 s.
+fs::path click_song(const TempDir& dir, double bpm, int beats) {
+  const double rate = 22050.0;
+  const double period = 60.0 / bpm;
+  std::vector<float> x(static_cast<std::size_t>((0.25 + period * beats + 1.0) * rate), 0.0f);
+  for (int b = 0; b < beats; ++b) {
+    const auto at = static_cast<std::size_t>((0.25 + period * b) * rate);
+    for (std::size_t i = 0; i < 300 && at + i < x.size(); ++i) {
+      x[at + i] = static_cast<float>(0.8 * std::exp(-static_cast<double>(i) / 50.0) * std::sin(0.9 * static_cast<double>(i)));
+    }
+  }
+  const fs::path p = dir / "clicks.wav";
+  audio::write_wav(p.string(), x, 1, rate);
+  return p;
+}
+
+TEST(Retime, ABvhStaysABvhWithItsHierarchyAndItsKeyposesOnTheNewBeats) {
+  KEYPOSE_REQUIRE_SHARED(bvh, "motion/bvh/bandai1_dance-short_normal_001.bvh");
+  TempDir dir;
+  Options o;
+  o.analysis.audio = click_song(dir, 120.0, 140).string();
+  o.tempo_bpm = 105.0;
+  const Result r = retime(bvh.string(), o);
+  ASSERT_TRUE(r.bvh.has_value());
+  ASSERT_FALSE(r.keyposes.empty());
+  const io::BvhDocument in = io::read_bvh_document(bvh.string());
+  EXPECT_EQ(r.bvh->joints.size(), in.joints.size());
+  for (std::size_t j = 0; j < in.joints.size(); ++j) {
+    EXPECT_EQ(r.bvh->joints[j].name, in.joints[j].name);
+    EXPECT_EQ(r.bvh->joints[j].channels, in.joints[j].channels);
+    EXPECT_EQ(r.bvh->joints[j].offset, in.joints[j].offset);
+  }
+  EXPECT_EQ(r.bvh->frames, r.source_frames.size());
+  EXPECT_DOUBLE_EQ(r.bvh->frame_time_s, 1.0 / 30.0);
+  EXPECT_NEAR(r.tempo_ratio, 105.0 / 120.0, 0.01);
+  const Written w = write_retime(r, (dir / "r").string(), o.analysis, {.html = false});
+  EXPECT_EQ(fs::path(w.motion).filename(), "motion.bvh");
+  const auto back = io::read_motion(w.motion);
+  ASSERT_EQ(back.frames, r.motion.frames);
+  EXPECT_LT(max_marker_distance_m(back, r.motion, back.frames), 1e-6);
+  // Each keypose's output frame shows the input at its beat (to within the half-frame rounding).
+  const auto input = io::read_motion(bvh.string());
+  for (const Knot& k : r.keyposes) {
+    const auto f = static_cast<std::size_t>(std::round((k.target_s - r.audio_offset_s) * r.rate_hz));
+    EXPECT_LE(std::abs(r.source_frames[f] - k.source_s * r.source_rate_hz), 0.5 / r.tempo_ratio + 0.01);
+  }
+}
+
+// The height of the lowest foot marker over the frames where a foot is down (within 3 cm of the
+// take's floor: the 5th percentile of that height), and the horizontal path of that marker over
+// those frames per frame: what a time warp must not change beyond the resampling's own error.
+struct Feet {
+  double contact_height_m = 0.0;
+  double skate_m_per_contact_frame = 0.0;
+  std::size_t contact_frames = 0;
+};
+
+Feet feet_of(const motion::RawMotion& m) {
+  std::vector<std::size_t> feet;  // ankles, heels, toes
+  for (std::size_t j = 0; j < m.names.size(); ++j) {
+    const std::string& n = m.names[j];
+    if (n.ends_with("_ankle") || n.ends_with("_heel") || n.ends_with("_toe")) feet.push_back(j);
+  }
+  EXPECT_EQ(feet.size(), 6u);
+  const double scale = motion::metres_per(m.unit);
+  const std::size_t stride = m.names.size() * 3;
+  std::vector<double> low(m.frames);
+  std::vector<std::size_t> which(m.frames);
+  for (std::size_t i = 0; i < m.frames; ++i) {
+    low[i] = 1e9;
+    for (std::size_t f : feet) {
+      const double y = m.positions[i * stride + f * 3 + 1] * scale;
+      if (y < low[i]) {
+        low[i] = y;
+        which[i] = f;
+      }
+    }
+  }
+  std::vector<double> sorted = low;
+  std::sort(sorted.begin(), sorted.end());
+  const double floor = sorted[sorted.size() / 20];
+  Feet out;
+  double height = 0.0, path = 0.0;
+  for (std::size_t i = 1; i < m.frames; ++i) {
+    if (low[i] > floor + 0.03 || low[i - 1] > floor + 0.03 || which[i] != which[i - 1]) continue;
+    const double* a = &m.positions[(i - 1) * stride + which[i] * 3];
+    const double* b = &m.positions[i * stride + which[i] * 3];
+    height += low[i];
+    path += std::hypot(b[0] - a[0], b[2] - a[2]) * scale;
+    ++out.contact_frames;
+  }
+  out.contact_height_m = height / static_cast<double>(out.contact_frames);
+  out.skate_m_per_contact_frame = path / static_cast<double>(out.contact_frames);
+  return out;
+}
+
+TEST(Retime, FeetOnTheFloorStayThereWithinTheResamplingsOwnError) {
+  KEYPOSE_REQUIRE_SHARED(dance, "dance/DANCE_W_1");
+  KEYPOSE_REQUIRE_SHARED(other, "dance/DANCE_W_3/audio.mp3");
+  const auto raw = io::read_motion(dance.string());
+  const Feet before = feet_of(raw);
+  // The resampling's own error: the same take shown half a frame later, no warp.
+  std::vector<double> half;
+  for (std::size_t i = 0; i + 1 < raw.frames; ++i) half.push_back(static_cast<double>(i) + 0.5);
+  const Feet shifted = feet_of(detail::resample_positions(raw, half, raw.rate_hz));
+  Options o;
+  o.to_song = other.string();
+  const Result r = retime(dance.string(), o);
+  const Feet after = feet_of(r.motion);
+  const double own_height = std::abs(shifted.contact_height_m - before.contact_height_m);
+  const double own_skate = std::abs(shifted.skate_m_per_contact_frame - before.skate_m_per_contact_frame);
+  std::printf("feet: contact height %.4f m (%zu frames) → retimed %.4f m (%zu), half-frame shift %.4f m; "
+              "skate %.4f → %.4f m/frame (shift %.4f); tempo ratio %.3f\n",
+              before.contact_height_m, before.contact_frames, after.contact_height_m, after.contact_frames,
+              shifted.contact_height_m, before.skate_m_per_contact_frame, after.skate_m_per_contact_frame,
+              shifted.skate_m_per_contact_frame, r.tempo_ratio);
+  EXPECT_LE(std::abs(after.contact_height_m - before.contact_height_m), own_height + 5e-4);
+  // A planted foot's path per frame scales with the local tempo (frames come faster or slower);
+  // per unit of the input's time it must stay what it was.
+  const double per_source_frame = after.skate_m_per_contact_frame * r.tempo_ratio * r.rate_hz / r.source_rate_hz;
+  EXPECT_LE(std::abs(per_source_frame - before.skate_m_per_contact_frame), own_skate + 0.1 * before.skate_m_per_contact_frame);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "keypose/io/bvh.hpp"
 #include "keypose/motion/clip.hpp"
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/pipeline/settings.hpp"
@@ -103,6 +104,9 @@ struct Result {
   /// Per output frame, the input frame (fractional) it shows: motion time · input clock rate.
   std::vector<double> source_frames;
   motion::RawMotion motion;     ///< the retimed motion as stored (the input's units and axes)
+  /// A BVH input (or an AMC, as io::amc_to_bvh turns it into one): the retimed document, its
+  /// joint rotations resampled as quaternions (io::resample_bvh); `motion` is its world points.
+  std::optional<io::BvhDocument> bvh;
   std::vector<std::string> warnings;
 };
 
