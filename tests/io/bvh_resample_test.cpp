@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -206,6 +207,8 @@ TEST(BvhResample, EverySharedBvhComesBackAtItsSourceTimes) {
     const motion::RawMotion b = bvh_motion(out);
     EXPECT_EQ(a.unit, b.unit);
     EXPECT_LE(max_difference(a, b), kIdentityTolerance_m);
+    std::printf("%s: resampled at its own frame times, max position change %.3g m\n",
+                e.path().filename().string().c_str(), max_difference(a, b));
   }
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -73,6 +74,8 @@ TEST(BvhRoundTrip, EverySharedBvhReadsBackToTheSamePositions) {
     EXPECT_EQ(a.names, b.names);
     EXPECT_EQ(a.unit, b.unit);
     EXPECT_LE(max_difference(a, b), kRoundTripTolerance_m);
+    std::printf("%s: max |read - write - read| = %.3g m\n", e.path().filename().string().c_str(),
+                max_difference(a, b));
   }
   EXPECT_GE(files, 2u);
 }
@@ -148,6 +151,8 @@ TEST(BvhRoundTrip, EverySharedAmcConvertedToBvhGivesTheAmcPositions) {
       }
     }
     EXPECT_LE(worst, kRoundTripTolerance_m);
+    std::printf("%s: max |read_amc - read_bvh(amc_to_bvh)| = %.3g m over %zu frames x %zu points\n",
+                e.path().filename().string().c_str(), worst, amc.frames, n_amc);
     // And the BVH itself round-trips.
     const fs::path again = tmp / (e.path().stem().string() + "_again.bvh");
     write_bvh(again.string(), read_bvh_document(out.string()));
