@@ -199,6 +199,9 @@ void fill_from(ItemRecord& r, const pipeline::AnalyzeResult& a) {
   r.observed_share = a.evidence.observed_share;
   r.chance_share = a.evidence.chance_share;
   r.locked = a.evidence.locked;
+  r.bas_fact = a.alignment.fact.score.value_or(kNaN);
+  r.bas_bailando = a.alignment.bailando.score.value_or(kNaN);
+  r.keypose_candidate_within_1_frame_share = a.keypose_candidates.share;
   const auto* kb = a.reduction.keypose.get();
   const auto* ub = a.reduction.uniform.get();
   for (std::size_t d = 0; d < 5; ++d) {
@@ -311,6 +314,9 @@ std::string record_json(const ItemRecord& r) {
   j["observed_share"] = number_or_null(r.observed_share);
   j["chance_share"] = number_or_null(r.chance_share);
   j["locked"] = r.locked;
+  j["bas_fact"] = number_or_null(r.bas_fact);
+  j["bas_bailando"] = number_or_null(r.bas_bailando);
+  j["keypose_candidate_within_1_frame_share"] = number_or_null(r.keypose_candidate_within_1_frame_share);
   j["warnings"] = r.warnings;
   j["wall_s"] = r.wall_s;
   j["inputs"] = r.inputs.empty() ? Json(nullptr) : Json::parse(r.inputs, nullptr, false);
@@ -364,6 +370,9 @@ ItemRecord read_record(const std::string& path) {
     r.observed_share = optional_number("observed_share");
     r.chance_share = optional_number("chance_share");
     r.locked = j.value("locked", false);
+    r.bas_fact = optional_number("bas_fact");
+    r.bas_bailando = optional_number("bas_bailando");
+    r.keypose_candidate_within_1_frame_share = optional_number("keypose_candidate_within_1_frame_share");
     r.warnings = count_from(j, "warnings", path);
     r.wall_s = j.value("wall_s", 0.0);
     const Json& in = j.at("inputs");

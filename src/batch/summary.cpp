@@ -204,7 +204,8 @@ std::string summary_csv(const std::vector<ItemRecord>& records) {
       "rho_uniform_1,rho_uniform_2,rho_uniform_3,rho_uniform_4,rho_uniform_5,"
       "error_keypose_m,error_uniform_m,error_ratio,"
       "tempo_music_bpm,rate_hz,sync_applied,sync_offset_change_ms,sync_drift_ppm,lock_beat,lock_bar,"
-      "beats_per_bar,evidence_p,observed_share,chance_share,locked,warnings,wall_s\n";
+      "beats_per_bar,evidence_p,observed_share,chance_share,locked,bas_fact,bas_bailando,"
+      "keypose_candidate_within_1_frame_share,warnings,wall_s\n";
   const auto field = [](const std::string& s) {
     if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
     std::string q = "\"";
@@ -232,9 +233,10 @@ std::string summary_csv(const std::vector<ItemRecord>& records) {
              report::number(r.lock_bar) + "," + std::to_string(r.beats_per_bar) + "," +
              report::number(r.evidence_p) + "," + report::number(r.observed_share) + "," +
              report::number(r.chance_share) + "," + (r.locked ? "1" : "0") + "," +
-             std::to_string(r.warnings);
+             report::number(r.bas_fact) + "," + report::number(r.bas_bailando) + "," +
+             report::number(r.keypose_candidate_within_1_frame_share) + "," + std::to_string(r.warnings);
     } else {
-      out += ",,,,,,,,,,,,";
+      out += ",,,,,,,,,,,,,,,";
     }
     out += "," + report::number(r.wall_s) + "\n";
   }

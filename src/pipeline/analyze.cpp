@@ -81,6 +81,7 @@ void AnalyzeOptions::validate() const {
   beat.validate();
   keypose.validate();
   sync.validate();
+  score.validate();
   if (audio_offset_s && !std::isfinite(*audio_offset_s)) {
     throw OptionError("audio_offset_s: must be a finite number of seconds");
   }
@@ -212,6 +213,20 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
                                          keypose_options.window_s, keypose_options.centre_s);
   r.strengths = keypose::keypose_strengths(r.keyposes, r.pauses, keypose_options.centre_s);
   if (!r.evidence.locked) r.warnings.push_back("keyposes: " + not_locked_advice(r));
+  r.keypose_candidates = score::candidate_share(r.keyposes, r.pauses.candidates);
+
+  // The papers' alignment scores, on every beat of the song in motion time (the scores keep the
+  // beats whose frame lies on the motion).
+  std::vector<double> beats_all_motion_s;
+  beats_all_motion_s.reserve(r.beats.beats_s.size());
+  for (double b : r.beats.beats_s) beats_all_motion_s.push_back(b - r.audio.offset_s);
+  try {
+    r.alignment = score::beat_align(clip, beats_all_motion_s, options.score);
+  } catch (const InputError& e) {  // a point never seen (drop_unseen off): no scores, say why
+    r.alignment = {};
+    r.alignment.warnings.push_back(std::string("no alignment scores: ") + e.what());
+  }
+  for (const auto& w : r.alignment.warnings) r.warnings.push_back("score: " + w);
 
   std::vector<std::size_t> frames;
   frames.reserve(r.keyposes.keyposes.size());

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <system_error>
 
 #include "core/atomic_file_internal.hpp"
@@ -162,6 +163,46 @@ ordered_json basis_json(const reduce::BasisResult* b) {
   };
 }
 
+ordered_json optional_num(const std::optional<double>& v) { return v ? num(*v) : ordered_json(nullptr); }
+
+ordered_json alignment_object(const pipeline::AnalyzeResult& r) {
+  const score::Alignment& a = r.alignment;
+  const score::CandidateShare& k = r.keypose_candidates;
+  const sync::Measure& m = r.sync.measure;
+  return {
+      {"bas_fact", optional_num(a.fact.score)},
+      {"bas_bailando", optional_num(a.bailando.score)},
+      {"score_rate_hz", num(a.rate_hz)},
+      {"score_rate", a.resampled ? "resampled" : "native"},
+      {"motion_rate_hz", num(a.motion_rate_hz)},
+      {"resampling", a.resampled ? "natural cubic spline per coordinate, frames at i / score_rate_hz"
+                                 : "none"},
+      {"frames", a.frames},
+      {"joint_set", a.joint_set},
+      {"points", a.points},
+      {"filled_samples", a.filled_samples},
+      {"beats_s", numbers(a.beats_s)},
+      {"music_beats_fact", a.fact.music_beats.size()},
+      {"music_beats_bailando", a.bailando.music_beats.size()},
+      {"motion_beats_fact", a.fact.motion_beats.size()},
+      {"motion_beats_bailando", a.bailando.motion_beats.size()},
+      {"beat_lock", num(m.beat.lock)},
+      {"beat_lock_p", num(m.beat.p_value)},
+      {"bar_lock", num(m.bar.lock)},
+      {"bar_lock_p", num(m.bar.p_value)},
+      {"bar_beats", m.bar.beats_per_cycle},
+      {"keypose_evidence_observed_share", num(r.evidence.observed_share)},
+      {"keypose_evidence_chance_share", num(r.evidence.chance_share)},
+      {"keypose_evidence_p", num(r.evidence.p_value)},
+      {"keypose_evidence_locked", r.evidence.locked},
+      {"keyposes_with_candidates", k.keyposes},
+      {"keypose_candidate_within_1_frame", k.within_1_frame},
+      {"keypose_candidate_within_1_frame_share", num(k.share)},
+      {"keypose_candidate_mean_abs_offset_frames", num(k.mean_abs_offset_frames)},
+      {"warnings", a.warnings},
+  };
+}
+
 const char* status_name(motion::FrameStatus s) {
   switch (s) {
     case motion::FrameStatus::valid: return "valid";
@@ -268,6 +309,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
       {"keyposes", keyposes},
       {"sync", sync_json(r)},
       {"keypose_evidence", evidence_json(r.evidence)},
+      {"alignment", alignment_object(r)},
       {"pose_space", reduce::to_string(r.reduction.space)},
       {"dim", r.reduction.dim},
       {"pca",
@@ -330,6 +372,18 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
         {"audio_offset_s", o.audio_offset_s ? num(*o.audio_offset_s) : ordered_json(nullptr)}}},
       {"warnings", r.warnings},
   };
+  return doc.dump(2) + "\n";
+}
+
+std::string score_json(const pipeline::AnalyzeResult& r) {
+  ordered_json doc = {{"motion", r.clip.source()},
+                      {"song", r.audio.path},
+                      {"audio_offset_s", num(r.audio.offset_s)},
+                      {"sync_applied", r.sync.applied},
+                      {"tempo_bpm", num(r.beats.tempo_bpm)}};
+  const ordered_json alignment = alignment_object(r);
+  for (auto it = alignment.begin(); it != alignment.end(); ++it) doc[it.key()] = *it;
+  doc["analysis_warnings"] = r.warnings;
   return doc.dump(2) + "\n";
 }
 

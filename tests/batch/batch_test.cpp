@@ -465,7 +465,8 @@ TEST_F(BatchRun, BrokenFileFailsTheOthersSucceedThenResumeForceAndChangedOptions
     const std::string header = csv.substr(0, csv.find('\n'));
     EXPECT_THAT(header, HasSubstr(",error_ratio,tempo_music_bpm,rate_hz,sync_applied,sync_offset_change_ms,"
                                   "sync_drift_ppm,lock_beat,lock_bar,beats_per_bar,evidence_p,observed_share,"
-                                  "chance_share,locked,warnings,wall_s"));
+                                  "chance_share,locked,bas_fact,bas_bailando,keypose_candidate_within_1_frame_share,"
+                                  "warnings,wall_s"));
     const std::string html = corpus_html(rs, "t");
     EXPECT_THAT(html, HasSubstr("Beat-locked: 3 of 3 items"));
   }

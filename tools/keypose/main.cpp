@@ -41,6 +41,7 @@
 #include "keypose/pipeline/analyze.hpp"
 #include "keypose/pipeline/settings.hpp"
 #include "keypose/report/write.hpp"
+#include "keypose/score/alignment.hpp"
 #include "keypose/study/results.hpp"
 #include "keypose/study/server.hpp"
 #include "keypose/study/store.hpp"
@@ -118,7 +119,7 @@ struct AnalyzeFlags {
   std::string report_audio = "embed";
   std::string figures = "none";
 
-  void add_to(CLI::App& cmd, bool with_audio) {
+  void add_to(CLI::App& cmd, bool with_audio, bool with_outputs = true) {
     if (with_audio) {
       cmd.add_option("--rate-hz", s.rate_hz,
                      "Frame rate of the motion (Hz): for AMC, which stores none (default 120, CMU's), "
@@ -218,6 +219,7 @@ struct AnalyzeFlags {
     cmd.add_option("--heading", s.heading,
                    "Heading pair LEFT,RIGHT (points across the hips); default: the reader's, else found "
                    "by name");
+    if (!with_outputs) return;
     cmd.add_option("--report", report, "report.html (one self-contained page: plots, tables, player): html | none")
         ->check(CLI::IsMember({"html", "none"}))
         ->capture_default_str();
@@ -356,6 +358,53 @@ int run_analyze(const std::string& motion_path, const std::string& out_dir, cons
   keypose::report::write_analysis(result, out_dir, {}, flags.outputs());
   print_summary(result, out_dir);
   print_report_path(out_dir, flags);
+  return kExitOk;
+}
+
+// `keypose score`: the analysis's front end, then its alignment figures (docs/method.md,
+// "Alignment scores"), as text or JSON (report::score_json).
+int run_score(const std::string& motion_path, const std::string& format, const std::string& score_rate,
+              const AnalyzeFlags& flags) {
+  AnalyzeOptions base = flags.options();
+  base.score.rate_hz = keypose::score::parse_score_rate(score_rate);
+  base.validate();
+  keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(motion_path, base);
+  AnalyzeOptions o = finish_options(flags, in.clip);
+  o.score = base.score;
+  o.reduce.keep_reconstructions = false;
+  const auto r = keypose::pipeline::analyze(std::move(in.clip), o, std::move(in.song));
+  if (format == "json") {
+    const std::string text = keypose::report::score_json(r);
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return kExitOk;
+  }
+  const keypose::score::Alignment& a = r.alignment;
+  auto score_text = [](const std::optional<double>& v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4f", v.value_or(0.0));
+    return v ? std::string(buf) : std::string("undefined");
+  };
+  std::printf("motion   %s: %s at %g Hz, %s (joint set: %s)\n", r.clip.source().c_str(),
+              count_of(r.clip.frames(), "frame").c_str(), r.clip.rate_hz(),
+              count_of(a.points, "point").c_str(), a.joint_set.c_str());
+  std::printf("song     %s: offset %.3f s, %.1f BPM, %s on the motion\n", r.audio.path.c_str(),
+              r.audio.offset_s, r.beats.tempo_bpm, count_of(a.beats_s.size(), "beat").c_str());
+  if (a.resampled) {
+    std::printf("scored   at %g Hz (natural cubic spline from %g Hz): %s\n", a.rate_hz,
+                a.motion_rate_hz, count_of(a.frames, "frame").c_str());
+  } else {
+    std::printf("scored   at the motion's own %g Hz: %s\n", a.rate_hz, count_of(a.frames, "frame").c_str());
+  }
+  std::printf("BAS      FACT %s (%s, %zu music beats); Bailando %s (%zu music beats, %s)\n",
+              score_text(a.fact.score).c_str(), count_of(a.fact.motion_beats.size(), "motion beat").c_str(),
+              a.fact.music_beats.size(), score_text(a.bailando.score).c_str(), a.bailando.music_beats.size(),
+              count_of(a.bailando.motion_beats.size(), "motion beat").c_str());
+  print_evidence(r);
+  const keypose::score::CandidateShare& k = r.keypose_candidates;
+  std::printf("keyposes %zu of %zu have their nearest pause candidate within ±1 frame of the beat's frame "
+              "(%.0f %%; mean %.2f frames)\n",
+              k.within_1_frame, k.keyposes, 100.0 * k.share, k.mean_abs_offset_frames);
+  for (const auto& w : r.warnings) std::printf("warning  %s\n", w.c_str());
   return kExitOk;
 }
 
@@ -944,6 +993,26 @@ static int run(int argc, char** argv) {
   analyze->add_option("--out", out_dir, "Output folder (created; files replaced all or nothing)")->required();
   analyze_flags.add_to(*analyze, true);
 
+  // score
+  auto* score = app.add_subcommand(
+      "score", "Score how well a motion follows its music: the Beat Align Score in its FACT/AIST++ and "
+               "Bailando definitions, beside the beat lock, the keypose evidence and how close the "
+               "keyposes' pauses come to their beats");
+  std::string score_path, score_format = "text", score_rate = "60";
+  AnalyzeFlags score_flags;
+  score->add_option("MOTION", score_path,
+                    "A motion: dance folder (skeletons.json, config.json, audio.*), .c3d, .bvh, "
+                    ".amc (+ .asf), .trc or .csv")
+      ->required();
+  score->add_option("--format", score_format, "Output: text | json")
+      ->check(CLI::IsMember({"text", "json"}))
+      ->capture_default_str();
+  score->add_option("--score-rate", score_rate,
+                    "Rate of the scores (Hz): 60 (AIST++'s, the positions resampled by a natural cubic "
+                    "spline) | native (the motion's own rate) | another rate up to 1000")
+      ->capture_default_str();
+  score_flags.add_to(*score, true, false);
+
   // batch
   auto* batch = app.add_subcommand(
       "batch", "Analyse many dances: each into OUT/<name>/ in parallel, resumable, failures isolated; then "
@@ -1067,6 +1136,7 @@ static int run(int argc, char** argv) {
 
   try {
     if (*analyze) return run_analyze(motion_path, out_dir, analyze_flags);
+    if (*score) return run_score(score_path, score_format, score_rate, score_flags);
     if (*batch) return run_batch(batch_flags);
     if (*beats) return run_beats(beats_flags);
     if (*info) return run_info(info_path, info_flags);

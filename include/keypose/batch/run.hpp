@@ -53,6 +53,11 @@ struct ItemRecord {
   double observed_share = kUndefined;         ///< beats with a pause in their window
   double chance_share = kUndefined;           ///< the share expected by chance
   bool locked = false;                        ///< the keyposes are beat-locked beyond chance
+  // The papers' alignment scores at 60 Hz (result.json → alignment; NaN where undefined).
+  double bas_fact = kUndefined;               ///< Beat Align Score, FACT / AIST++ definition
+  double bas_bailando = kUndefined;           ///< Beat Align Score, Bailando definition
+  /// Keyposes whose nearest justifying pause candidate is within ±1 frame of the beat's frame.
+  double keypose_candidate_within_1_frame_share = kUndefined;
   std::size_t warnings = 0;      ///< count of the analysis's warnings (result.json lists them)
   double wall_s = 0.0;           ///< time the analysis took (of the run that did it), s
   std::string inputs;            ///< the fingerprint resume compares (JSON text; docs/batch.md)

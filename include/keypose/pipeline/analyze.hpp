@@ -13,6 +13,7 @@
 #include "keypose/motion/clip.hpp"
 #include "keypose/pause/energy.hpp"
 #include "keypose/reduce/pca.hpp"
+#include "keypose/score/alignment.hpp"
 #include "keypose/sync/level.hpp"
 #include "keypose/sync/sync.hpp"
 
@@ -34,6 +35,9 @@ struct AnalyzeOptions {
   /// the sync used) instead of on the beat (keypose.centre_s is then set by the analysis).
   bool window_on_dancer = false;
   reduce::Options reduce;
+  /// The alignment scores (BAS, FACT and Bailando): their rate, 60 Hz by default
+  /// (docs/method.md, "Alignment scores").
+  score::Options score;
   /// Song file; empty = the song found beside the motion (a dance folder's audio.*).
   std::string audio_path;
   /// Song time at which motion frame 0 plays; unset = what the motion's files say (0 if nothing).
@@ -66,6 +70,11 @@ struct AnalyzeResult {
   keypose::Evidence evidence;              ///< are the keyposes beat-locked beyond chance?
   std::vector<keypose::Strength> strengths;  ///< one per keypose
   reduce::Result reduction;
+  /// The Beat Align Scores of the prepared motion (world positions of every point, on the clock
+  /// used) against `beats` in motion time.
+  score::Alignment alignment;
+  /// How close each keypose's nearest justifying pause candidate is to its beat's frame.
+  score::CandidateShare keypose_candidates;
   AnalyzeOptions options;
   std::vector<std::string> warnings;  ///< every stage's warnings, prefixed by the stage
 };

@@ -13,6 +13,9 @@ namespace keypose::report {
 
 /// The text of result.json (schema in docs/output.md).
 std::string result_json(const pipeline::AnalyzeResult& result);
+/// `keypose score --format json`: the motion, the song and its offset, then the fields of
+/// result.json's `alignment` (docs/output.md), then every warning of the analysis.
+std::string score_json(const pipeline::AnalyzeResult& result);
 /// energy.csv: time_s, E_G, E_L, both thresholds, valid — one row per frame.
 std::string energy_csv(const pipeline::AnalyzeResult& result);
 /// keyposes.csv: one row per keypose.
