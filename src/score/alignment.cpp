@@ -89,6 +89,31 @@ std::size_t fill_non_finite(std::vector<double>& p, std::size_t frames, std::siz
   return filled;
 }
 
+/// Σ a[0 … n), in NumPy's order (its pairwise summation: eight running sums over blocks of eight,
+/// combined as a tree, then the rest one by one; halved recursively beyond 128), so that exact ties
+/// (a linearly filled stretch moves at a constant speed) break as they break in NumPy.
+double numpy_sum(const double* a, std::size_t n) {
+  if (n < 8) {
+    double res = 0.0;
+    for (std::size_t i = 0; i < n; ++i) res += a[i];
+    return res;
+  }
+  if (n <= 128) {
+    double r[8];
+    for (std::size_t j = 0; j < 8; ++j) r[j] = a[j];
+    std::size_t i = 8;
+    for (; i < n - (n % 8); i += 8) {
+      for (std::size_t j = 0; j < 8; ++j) r[j] += a[i + j];
+    }
+    double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    for (; i < n; ++i) res += a[i];
+    return res;
+  }
+  std::size_t n2 = n / 2;
+  n2 -= n2 % 8;
+  return numpy_sum(a, n2) + numpy_sum(a + n2, n - n2);
+}
+
 std::size_t nearest_squared(std::size_t x, std::span<const std::size_t> sorted) {
   const auto it = std::lower_bound(sorted.begin(), sorted.end(), x);
   std::size_t best = std::numeric_limits<std::size_t>::max();
@@ -197,12 +222,12 @@ std::vector<double> fact_envelope(std::span<const double> positions, std::size_t
   check_sizes(positions, frames, points);
   const std::size_t stride = points * 3;
   std::vector<double> e(frames, 0.0);
+  std::vector<double> speeds(points, 0.0);
   for (std::size_t t = 1; t < frames; ++t) {
-    double sum = 0.0;
     for (std::size_t j = 0; j < points; ++j) {
-      sum += distance(positions.data() + t * stride + j * 3, positions.data() + (t - 1) * stride + j * 3);
+      speeds[j] = distance(positions.data() + t * stride + j * 3, positions.data() + (t - 1) * stride + j * 3);
     }
-    e[t] = sum;
+    e[t] = 0.0 + numpy_sum(speeds.data(), points);
   }
   return e;
 }
@@ -213,12 +238,12 @@ std::vector<double> bailando_speed(std::span<const double> positions, std::size_
   if (frames < 2 || points == 0) return {};
   const std::size_t stride = points * 3;
   std::vector<double> v(frames - 1, 0.0);
+  std::vector<double> speeds(points, 0.0);
   for (std::size_t t = 0; t + 1 < frames; ++t) {
-    double sum = 0.0;
     for (std::size_t j = 0; j < points; ++j) {
-      sum += distance(positions.data() + (t + 1) * stride + j * 3, positions.data() + t * stride + j * 3);
+      speeds[j] = distance(positions.data() + (t + 1) * stride + j * 3, positions.data() + t * stride + j * 3);
     }
-    v[t] = sum / static_cast<double>(points);
+    v[t] = (0.0 + numpy_sum(speeds.data(), points)) / static_cast<double>(points);
   }
   return v;
 }
@@ -228,14 +253,14 @@ std::vector<double> gaussian_filter1d(std::span<const double> x, double sigma, d
     throw OptionError("sigma, truncate: must be positive and finite");
   }
   const auto radius = static_cast<std::ptrdiff_t>(truncate * sigma + 0.5);
+  // SciPy's _gaussian_kernel1d: exp(−0.5 / σ² · j²) over j = −radius … radius, divided by its
+  // (NumPy-order) sum.
   std::vector<double> w(static_cast<std::size_t>(2 * radius + 1), 0.0);
-  double total = 0.0;
   for (std::ptrdiff_t j = -radius; j <= radius; ++j) {
-    const auto jj = static_cast<double>(j);
-    const double v = std::exp(-0.5 / (sigma * sigma) * jj * jj);
-    w[static_cast<std::size_t>(j + radius)] = v;
-    total += v;
+    const auto j2 = static_cast<double>(j * j);
+    w[static_cast<std::size_t>(j + radius)] = std::exp(-0.5 / (sigma * sigma) * j2);
   }
+  const double total = 0.0 + numpy_sum(w.data(), w.size());
   for (double& v : w) v /= total;
   const auto n = static_cast<std::ptrdiff_t>(x.size());
   std::vector<double> y(x.size(), 0.0);
@@ -247,9 +272,12 @@ std::vector<double> gaussian_filter1d(std::span<const double> x, double sigma, d
     if (p >= n) p = period - 1 - p;
     return x[static_cast<std::size_t>(p)];
   };
+  // SciPy's correlate1d for a symmetric filter (ni_filters.c): x[i] w₀, then the pairs
+  // (x[i − d] + x[i + d]) w_d from the farthest in.
+  const double* wc = w.data() + radius;
   for (std::ptrdiff_t i = 0; i < n; ++i) {
-    double s = 0.0;
-    for (std::ptrdiff_t j = -radius; j <= radius; ++j) s += w[static_cast<std::size_t>(j + radius)] * at(i + j);
+    double s = at(i) * wc[0];
+    for (std::ptrdiff_t d = radius; d >= 1; --d) s += (at(i - d) + at(i + d)) * wc[d];
     y[static_cast<std::size_t>(i)] = s;
   }
   return y;
