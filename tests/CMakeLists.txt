@@ -52,6 +52,22 @@ if(KEYPOSE_CHECK_PYTHON)
                        PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
 
+# The Beat Align Scores (FACT / AIST++ and Bailando, docs/method.md "Alignment scores") of the
+# shared dances recomputed with NumPy/SciPy (Debian's python3-scipy) from the two definitions,
+# against `keypose score --format json` at 60 Hz and native; the prepared positions come from the
+# Python module, so the check needs it (skipped visibly without it, SciPy or the data).
+if(KEYPOSE_CHECK_PYTHON AND TARGET keypose_python)
+  add_test(NAME bas_crosscheck_scipy
+           COMMAND ${KEYPOSE_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/crosscheck/bas_crosscheck.py
+                   $<TARGET_FILE:keypose_cli> ${PROJECT_SOURCE_DIR}/../shared/data)
+  set_tests_properties(bas_crosscheck_scipy PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${KEYPOSE_PYTHON_BUILD_DIR};PYTHONDONTWRITEBYTECODE=1")
+else()
+  add_test(NAME bas_crosscheck_scipy
+           COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED: bas_crosscheck_scipy: needs /usr/bin/python3 and the keypose Python module")
+  set_tests_properties(bas_crosscheck_scipy PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()
+
 # The reference values of the study's statistics (tests/study/stats_test.cpp) against exact
 # 60-digit decimal arithmetic (Python's standard library only) and, when installed, scipy.
 if(KEYPOSE_CHECK_PYTHON)

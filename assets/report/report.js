@@ -369,6 +369,13 @@
         (s.drift_ppm >= 0 ? '+' : '') + fmt(s.drift_ppm, 0) + ' ppm' : 'not applied', s.decision || ''],
     ];
     if (r.tempo_choice && r.tempo_choice.reason) rows.push(['Beat level', fmtValue(r.tempo_choice.level), r.tempo_choice.reason]);
+    const al = r.alignment;
+    if (al) {
+      const bas = (v) => (isNum(v) ? fmt(v, 3) : 'undefined');
+      rows.push(['Beat Align Score', 'FACT ' + bas(al.bas_fact) + ', Bailando ' + bas(al.bas_bailando),
+        'at ' + fmt(al.score_rate_hz, 0) + ' Hz, ' + fmtInt(al.motion_beats_fact) + ' motion beats (FACT), ' +
+        fmtInt(al.music_beats_fact) + ' music beats; docs/method.md "Alignment scores"']);
+    }
     host.appendChild(el('div', { class: 'table-scroll' }, [table(null, rows, 'table1 evidence-table')]));
     host.setAttribute('data-drawn', String(beatPlot.drawn + barPlot.drawn + locks.drawn));
   }

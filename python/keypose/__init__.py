@@ -29,6 +29,8 @@ from ._keypose import (  # noqa: F401  (the public API)
     analysis,
     analyze,
     analyze_defaults,
+    beat_align_score,
+    beat_alignment,
     evaluate,
     find_pauses,
     marker_velocities,
@@ -46,7 +48,7 @@ from ._keypose import (  # noqa: F401  (the public API)
 __all__ = [
     "Analysis", "Basis", "BasisResult", "Beats", "Candidate", "InputError", "Keypose", "Keyposes",
     "Motion", "OptionError", "Pauses", "PoseFrames", "RawMotion", "Reduction", "__version__",
-    "analysis", "analyze", "analyze_defaults", "evaluate", "find_pauses", "marker_velocities",
+    "analysis", "analyze", "analyze_defaults", "beat_align_score", "beat_alignment", "evaluate", "find_pauses", "marker_velocities",
     "pose_frames", "prepare", "read_motion", "read_raw_motion", "reduce", "select_keyposes",
     "track_beats", "uniform_frames", "write_motion",
 ]

@@ -280,6 +280,20 @@ class PoseFrames:
 
 def pose_frames(motion: Motion, pose: PoseSpace = "heading") -> PoseFrames: ...
 
+def beat_align_score(positions: npt.ArrayLike, rate_hz: float, beats_s: npt.ArrayLike,
+                     variant: Literal["fact", "bailando"] = "fact",
+                     score_rate: float | Literal["native"] = 60.0) -> float | None:
+    """The Beat Align Score (FACT / AIST++ or Bailando) of frames x points x 3 finite positions at
+    rate_hz against music beats (motion time, s); scored at score_rate (60: AIST++'s, resampled by a
+    natural cubic spline; "native": rate_hz). None, with a UserWarning, where the reference fails."""
+
+def beat_alignment(positions: npt.ArrayLike, rate_hz: float, beats_s: npt.ArrayLike,
+                   score_rate: float | Literal["native"] = 60.0) -> dict[str, object]:
+    """Both Beat Align Scores with what they came from: bas_fact, bas_bailando (None where
+    undefined), score_rate_hz, motion_rate_hz, resampled, frames, points, joint_set, beats_s,
+    motion_beats_fact, motion_beats_bailando, music_beats_fact, music_beats_bailando (frame arrays),
+    warnings."""
+
 class Basis:
     """A PCA basis (eqs. 7-11)."""
     @staticmethod

@@ -1,10 +1,12 @@
 // The stages one by one: energies and pause candidates, beat tracking, keypose selection, PCA
 // bases (fit, project, reconstruct, contribution, errors).
 #include <cmath>
+#include <optional>
 
 #include "common.hpp"
 #include "keypose/beat/output.hpp"
 #include "keypose/error.hpp"
+#include "keypose/score/alignment.hpp"
 
 namespace keypose::python {
 
@@ -87,6 +89,57 @@ py::array_t<double, py::array::c_style> rows_of(py::handle obj, std::size_t dims
   }
   return a;
 }
+
+// Positions (frames x points x 3, finite) and beat times (1-D, finite) for the alignment scores.
+py::array_t<double, py::array::c_style> finite_positions(py::handle obj) {
+  auto p = as_doubles(obj, "positions", 3, {-1, -1, 3});
+  if (p.shape(0) == 0 || p.shape(1) == 0) {
+    throw py::value_error("positions: expected at least one frame and one point, got shape " +
+                          std::to_string(p.shape(0)) + " x " + std::to_string(p.shape(1)) + " x 3");
+  }
+  const double* d = p.data();
+  for (py::ssize_t i = 0; i < p.size(); ++i) {
+    if (!std::isfinite(d[i])) {
+      const py::ssize_t per_frame = p.shape(1) * 3;
+      throw py::value_error("positions: not finite at frame " + std::to_string(i / per_frame) + ", point " +
+                            std::to_string((i % per_frame) / 3) + " (fill gaps first, e.g. keypose.prepare)");
+    }
+  }
+  return p;
+}
+
+// score_rate: "native" or a rate in Hz.
+score::Options score_options(py::handle score_rate) {
+  score::Options o;
+  if (py::isinstance<py::str>(score_rate)) {
+    o.rate_hz = score::parse_score_rate(py::cast<std::string>(score_rate));
+  } else {
+    try {
+      o.rate_hz = py::cast<double>(score_rate);
+    } catch (const py::cast_error&) {
+      throw py::type_error("score_rate: expected \"native\" or a rate in Hz");
+    }
+    if (o.rate_hz == 0.0) throw OptionError("score_rate: must be native or a rate in (0, 1000] Hz, got 0");
+  }
+  o.validate();
+  return o;
+}
+
+score::Alignment alignment_of(py::handle positions, double rate_hz, py::handle beats_s, py::handle score_rate) {
+  const auto p = finite_positions(positions);
+  const auto b = as_doubles(beats_s, "beats_s", 1);
+  for (py::ssize_t i = 0; i < b.size(); ++i) {
+    if (!std::isfinite(b.data()[i])) throw py::value_error("beats_s: beat " + std::to_string(i) + " is not finite");
+  }
+  const score::Options o = score_options(score_rate);
+  const auto frames = static_cast<std::size_t>(p.shape(0));
+  const auto points = static_cast<std::size_t>(p.shape(1));
+  py::gil_scoped_release release;
+  return score::beat_align({p.data(), static_cast<std::size_t>(p.size())}, frames, points, rate_hz,
+                           {b.data(), static_cast<std::size_t>(b.size())}, o);
+}
+
+py::object optional_float(const std::optional<double>& v) { return v ? py::object(py::float_(*v)) : py::object(py::none()); }
 
 }  // namespace
 
@@ -655,6 +708,58 @@ void bind_stages(py::module_& m) {
       "Projects and reconstructs every frame with `basis` at `dim`: latent trajectory, world "
       "reconstruction, rho(1..5) and errors (eq. 12). `frames`: those the basis was fitted on (recorded); "
       "`keypose_frames`: where mean_marker_error_at_keyposes_m is measured.");
+
+  // --- Motion-music alignment: the Beat Align Scores (docs/method.md, "Alignment scores") -------
+  m.def(
+      "beat_align_score",
+      [](py::handle positions, double rate_hz, py::handle beats_s, const std::string& variant,
+         py::handle score_rate) -> py::object {
+        const score::Variant v = score::parse_variant(variant);
+        const score::Alignment a = alignment_of(positions, rate_hz, beats_s, score_rate);
+        const std::optional<double>& s = v == score::Variant::fact ? a.fact.score : a.bailando.score;
+        if (!s) {
+          std::string why = "beat_align_score: undefined";
+          for (const auto& w : a.warnings) {
+            if (w.starts_with(v == score::Variant::fact ? "bas_fact: undefined" : "bas_bailando: undefined")) why = w;
+          }
+          if (PyErr_WarnEx(PyExc_UserWarning, why.c_str(), 1) != 0) throw py::error_already_set();
+        }
+        return optional_float(s);
+      },
+      py::arg("positions"), py::arg("rate_hz"), py::arg("beats_s"), py::arg("variant") = "fact",
+      py::arg("score_rate") = score::kReferenceRateHz,
+      "beat_align_score(positions, rate_hz, beats_s, variant=\"fact\", score_rate=60.0) -> float | None\n\n"
+      "The Beat Align Score of `positions` (frames x points x 3, finite; every point is a joint) sampled "
+      "at `rate_hz`, against `beats_s` (music beats in motion time, s). variant \"fact\" (FACT / AIST++: "
+      "mean over motion beats) or \"bailando\" (Bailando: mean over music beats). score_rate: 60 (default, "
+      "AIST++'s: natural cubic spline resampling), another rate in Hz, or \"native\" (rate_hz itself). "
+      "None, with a UserWarning, where the reference itself fails (no music beat; Bailando: no motion beat).");
+  m.def(
+      "beat_alignment",
+      [](py::handle positions, double rate_hz, py::handle beats_s, py::handle score_rate) {
+        score::Alignment a = alignment_of(positions, rate_hz, beats_s, score_rate);
+        py::dict d;
+        d["bas_fact"] = optional_float(a.fact.score);
+        d["bas_bailando"] = optional_float(a.bailando.score);
+        d["score_rate_hz"] = a.rate_hz;
+        d["motion_rate_hz"] = a.motion_rate_hz;
+        d["resampled"] = a.resampled;
+        d["frames"] = a.frames;
+        d["points"] = a.points;
+        d["joint_set"] = a.joint_set;
+        d["beats_s"] = adopt(std::move(a.beats_s));
+        d["motion_beats_fact"] = adopt(std::move(a.fact.motion_beats));
+        d["motion_beats_bailando"] = adopt(std::move(a.bailando.motion_beats));
+        d["music_beats_fact"] = adopt(std::move(a.fact.music_beats));
+        d["music_beats_bailando"] = adopt(std::move(a.bailando.music_beats));
+        d["warnings"] = a.warnings;
+        return d;
+      },
+      py::arg("positions"), py::arg("rate_hz"), py::arg("beats_s"), py::arg("score_rate") = score::kReferenceRateHz,
+      "beat_alignment(positions, rate_hz, beats_s, score_rate=60.0) -> dict\n\n"
+      "Both Beat Align Scores with what they were computed from: bas_fact, bas_bailando (None where "
+      "undefined), score_rate_hz, frames (T at that rate), points, the motion beats and the music-beat "
+      "frames of each definition, beats_s (those on the motion's frames), warnings.");
 }
 
 }  // namespace keypose::python
