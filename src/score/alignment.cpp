@@ -252,7 +252,8 @@ std::vector<double> gaussian_filter1d(std::span<const double> x, double sigma, d
   if (!(sigma > 0.0) || !(truncate > 0.0) || !std::isfinite(sigma) || !std::isfinite(truncate)) {
     throw OptionError("sigma, truncate: must be positive and finite");
   }
-  const auto radius = static_cast<std::ptrdiff_t>(truncate * sigma + 0.5);
+  // int(truncate * sigma + 0.5), as SciPy: the radius 20 for σ 5, truncate 4.
+  const auto radius = static_cast<std::ptrdiff_t>(std::floor(truncate * sigma + 0.5));
   // SciPy's _gaussian_kernel1d: exp(−0.5 / σ² · j²) over j = −radius … radius, divided by its
   // (NumPy-order) sum.
   std::vector<double> w(static_cast<std::size_t>(2 * radius + 1), 0.0);
