@@ -59,8 +59,11 @@ TEST_F(ScoreCli, JsonHasTheNamesTheChecksRead) {
     EXPECT_GE(j[k].get<double>(), 0.0) << k;
     EXPECT_LE(j[k].get<double>(), 1.0) << k;
   }
-  // The example's dancer stops on the beats: most motion beats land near one.
-  EXPECT_GT(j["bas_fact"].get<double>(), 0.5);
+  // The example's dancer stops on beats: with the song moved by half a beat (its offset is 2 s,
+  // its beat 0.52 s; the sync off, so that it stays moved) both scores collapse.
+  const auto off = score_json("--sync off --audio-offset-s 2.26");
+  EXPECT_GT(j["bas_fact"].get<double>(), 3.0 * off["bas_fact"].get<double>());
+  EXPECT_GT(j["bas_bailando"].get<double>(), 3.0 * off["bas_bailando"].get<double>());
 }
 
 TEST_F(ScoreCli, NativeScoresAtTheMotionsRate) {

@@ -43,8 +43,8 @@ TEST(StrictMinima, OrderLongerThanTheSignalClipsTheWindow) {
   EXPECT_EQ(strict_minima(std::vector<double>{5, 4, 1, 4, 5}, 10), (std::vector<std::size_t>{2}));
   // Near the start, the clipped window compares with x[0] again: x[1] < x[0] is needed.
   EXPECT_EQ(strict_minima(std::vector<double>{5, 1, 2, 3, 4, 5, 6}, 10), (std::vector<std::size_t>{1}));
-  // order 2: frame 3 (1) has frame 1 (0.5) two frames away.
-  EXPECT_TRUE(strict_minima(std::vector<double>{2, 0.5, 3, 1, 3, 4}, 2).empty());
+  // order 2: frame 3 (1) has frame 1 (0.5) two frames away; frame 1 is below x[0] (clipped) and x[3].
+  EXPECT_EQ(strict_minima(std::vector<double>{2, 0.5, 3, 1, 3, 4}, 2), (std::vector<std::size_t>{1}));
   EXPECT_EQ(strict_minima(std::vector<double>{2, 0.5, 3, 1, 3, 4}, 1), (std::vector<std::size_t>{1, 3}));
   EXPECT_THROW(strict_minima(std::vector<double>{1, 0, 1}, 0), OptionError);
 }
@@ -89,8 +89,8 @@ TEST(GaussianFilter, ReflectIsHalfSampleSymmetric) {
   const double w0 = 1.0, w1 = std::exp(-2.0), w2 = std::exp(-8.0);
   const double total = w0 + 2 * w1 + 2 * w2;
   const std::vector<double> y = gaussian_filter1d(std::vector<double>{1.0, 0.0}, 0.5, 4.0);
-  EXPECT_NEAR(y[0], (w0 + w1 + w2 * 0.0 + w2 * 0.0) / total, kTight);  // x[-1] = 1, x[-2] = 0, x[1] = 0, x[2] = 0
-  EXPECT_NEAR(y[1], (w1 + w2) / total, kTight);                        // x[0] = 1, x[3] = 1
+  EXPECT_NEAR(y[0], (w0 + w1) / total, kTight);      // x[-2] = 0, x[-1] = 1, x[0] = 1, x[1] = 0, x[2] = 0
+  EXPECT_NEAR(y[1], (w1 + 2 * w2) / total, kTight);  // x[-1] = 1, x[0] = 1, x[1] = 0, x[2] = 0, x[3] = 1
   EXPECT_THROW(gaussian_filter1d(std::vector<double>{1.0}, 0.0, 4.0), OptionError);
 }
 
