@@ -99,7 +99,7 @@ double numpy_sum(const double* a, std::size_t n) {
     return res;
   }
   if (n <= 128) {
-    double r[8];
+    double r[8] = {};
     for (std::size_t j = 0; j < 8; ++j) r[j] = a[j];
     std::size_t i = 8;
     for (; i < n - (n % 8); i += 8) {
