@@ -58,7 +58,7 @@ TEST(RetimeCli, WritesTheMotionItsAnalysisAndTheMap) {
   TempDir out;
   const auto r = run_cli("retime " + q(dance().folder) + " --tempo-bpm 128 --report none --out " + q(out / "r"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("tempo    116"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tempo    115.9 -> 128.0 BPM"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(out / "r" / "motion" / "skeletons.json"));
   EXPECT_TRUE(fs::exists(out / "r" / "motion" / "audio.wav"));
   EXPECT_TRUE(fs::exists(out / "r" / "song.wav"));

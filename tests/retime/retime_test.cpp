@@ -119,6 +119,12 @@ TEST(Resample, AMissingSampleStaysMissingAndOnlyItsOwnIntervalIsLost) {
   EXPECT_FALSE(std::isnan(out.positions[3 * 0 + 0]));  // the other coordinates are there
 }
 
+report::OutputOptions no_report() {
+  report::OutputOptions o;
+  o.html = false;
+  return o;
+}
+
 // ---- The demo dance, retimed ----------------------------------------------------------------
 
 struct Demo {
@@ -167,7 +173,7 @@ TEST(Retime, OntoItsOwnSongTheDanceComesBackWithinAMillimetre) {
 
   // And as written: the dance folder read back.
   TempDir out;
-  const Written w = write_retime(r, (out / "r").string(), {}, {.html = false});
+  const Written w = write_retime(r, (out / "r").string(), {}, no_report());
   const auto back = io::read_motion(w.motion);
   ASSERT_EQ(back.frames, raw.frames);
   EXPECT_DOUBLE_EQ(back.rate_hz, 25.0);
@@ -195,7 +201,9 @@ TEST(Retime, EveryKeyposeLandsWithinHalfAFrameOfItsNewBeatAndTheMapNeverRunsBack
     const auto f = static_cast<std::size_t>(std::round(exact));
     ASSERT_LT(f, r.source_frames.size());
     const double source_frame = k.source_s * r.source_rate_hz;
-    EXPECT_LE(std::abs(r.source_frames[f] - source_frame), 0.5 / r.tempo_ratio + 0.01);
+    const double step = std::max(f > 0 ? r.source_frames[f] - r.source_frames[f - 1] : 0.0,
+                                 f + 1 < r.source_frames.size() ? r.source_frames[f + 1] - r.source_frames[f] : 0.0);
+    EXPECT_LE(std::abs(r.source_frames[f] - source_frame), 0.5 * step + 1e-9);
   }
   // Monotone, no frame repeated or skipped: each step is the local tempo ratio, within 5 %.
   for (std::size_t i = 1; i < r.source_frames.size(); ++i) {
@@ -243,7 +251,7 @@ TEST(Retime, ABvhStaysABvhWithItsHierarchyAndItsKeyposesOnTheNewBeats) {
   EXPECT_EQ(r.bvh->frames, r.source_frames.size());
   EXPECT_DOUBLE_EQ(r.bvh->frame_time_s, 1.0 / 30.0);
   EXPECT_NEAR(r.tempo_ratio, 105.0 / 120.0, 0.01);
-  const Written w = write_retime(r, (dir / "r").string(), o.analysis, {.html = false});
+  const Written w = write_retime(r, (dir / "r").string(), o.analysis, no_report());
   EXPECT_EQ(fs::path(w.motion).filename(), "motion.bvh");
   const auto back = io::read_motion(w.motion);
   ASSERT_EQ(back.frames, r.motion.frames);
