@@ -18,6 +18,7 @@
 #include "keypose/io/bvh.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
+#include "keypose/sync/level.hpp"
 
 namespace keypose::retime {
 
@@ -182,11 +183,18 @@ Written write_retime(const Result& r, const std::string& out_dir, const pipeline
     }
     s.rate_hz = 0.0;
     s.dance_clock = io::to_string(io::DanceClock::span);
+    // The beats were paired at the dance's level: when that is the music's own, the result is
+    // analysed at its new song's own level too (not a level the dance's own analysis set aside).
+    if (r.beat_level == "×1") s.beat_level = sync::to_string(sync::LevelMode::music);
     const pipeline::AnalyzeOptions base = s.options();
     pipeline::Inputs in = pipeline::load_inputs(motion, base);
     pipeline::AnalyzeOptions o = s.options_for(in.clip);
     o.reduce.keep_reconstructions = outputs.html;
     w.result = pipeline::analyze(std::move(in.clip), o, std::move(in.song));
+    if (w.result.level.level != r.beat_level) {
+      w.result.warnings.push_back("retime: the retimed dance was analysed at the beat level " + w.result.level.level +
+                                  " of its new song, the dance's own at " + r.beat_level);
+    }
     report::write_analysis(w.result, (dir / "analysis").string(), {}, outputs);
 
     if (moved_old) fs::remove_all(old, ec);

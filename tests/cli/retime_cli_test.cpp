@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -172,24 +171,25 @@ TEST(RetimeCli, TruncateCutsTheDanceAfterTheNewSongsLastBeat) {
 
 TEST(RetimeCli, AMotionWithoutKeyposesAndABvhTheWriterCannotStateAreRefused) {
   TempDir out;
-  // A click track, and a dancer who never stops: points circling at a constant speed.
+  // A click track, and a dancer who never stops: points whose speeds, and their speeds about their centre, only ever grow (x = c t³), so
+  // that the energies have no pause.
   const fs::path song = clicks(out, "clicks.wav", 24, 12.0);
   motion::RawMotion m;
   m.rate_hz = 50.0;
   m.frames = 500;
   for (int p = 0; p < 8; ++p) m.names.push_back("p" + std::to_string(p));
   for (std::size_t i = 0; i < m.frames; ++i) {
-    const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / 97.0;
+    const double t = static_cast<double>(i) / 50.0;
     for (int p = 0; p < 8; ++p) {
-      m.positions.insert(m.positions.end(), {std::cos(a + p) * (0.2 + 0.1 * p), 0.2 * p, std::sin(a + p) * (0.2 + 0.1 * p)});
+      m.positions.insert(m.positions.end(), {0.01 * (1 + p) * t * t * t + 0.1 * p, 0.2 * p, 0.005 * (8 - p) * t * t * t});
     }
   }
-  const fs::path csv = out / "circling.csv";
+  const fs::path csv = out / "speeding.csv";
   io::write_motion(csv.string(), m);
   auto r = run_cli("retime " + q(csv) + " --audio " + q(song) + " --tempo-bpm 110 --report none --out " + q(out / "r"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("no keyposes"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("circling.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("speeding.csv"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "r"));
 
   // A BVH joint with two rotation channels: the rotation between two of its poses is in general

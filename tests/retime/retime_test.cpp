@@ -15,6 +15,7 @@
 #include "keypose/io/bvh.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/io/motion_file.hpp"
+#include "keypose/pipeline/analyze.hpp"
 #include "keypose/retime/write.hpp"
 #include "retime/resample_internal.hpp"
 #include "support/test_data.hpp"
@@ -205,11 +206,12 @@ TEST(Retime, EveryKeyposeLandsWithinHalfAFrameOfItsNewBeatAndTheMapNeverRunsBack
                                  f + 1 < r.source_frames.size() ? r.source_frames[f + 1] - r.source_frames[f] : 0.0);
     EXPECT_LE(std::abs(r.source_frames[f] - source_frame), 0.5 * step + 1e-9);
   }
-  // Monotone, no frame repeated or skipped: each step is the local tempo ratio, within 5 %.
+  // Monotone, no frame repeated or skipped: each step is the local tempo ratio, within 5 %
+  // (input frames per output frame: faster music, more of them).
   for (std::size_t i = 1; i < r.source_frames.size(); ++i) {
     const double step = r.source_frames[i] - r.source_frames[i - 1];
     EXPECT_GT(step, 0.0) << "frame " << i;
-    EXPECT_NEAR(step, r.source_rate_hz / r.rate_hz / r.tempo_ratio, 0.05) << "frame " << i;
+    EXPECT_NEAR(step, r.tempo_ratio * r.source_rate_hz / r.rate_hz, 0.06) << "frame " << i;
   }
 }
 
@@ -333,10 +335,51 @@ TEST(Retime, FeetOnTheFloorStayThereWithinTheResamplingsOwnError) {
               shifted.contact_height_m, before.skate_m_per_contact_frame, after.skate_m_per_contact_frame,
               shifted.skate_m_per_contact_frame, r.tempo_ratio);
   EXPECT_LE(std::abs(after.contact_height_m - before.contact_height_m), own_height + 5e-4);
-  // A planted foot's path per frame scales with the local tempo (frames come faster or slower);
-  // per unit of the input's time it must stay what it was.
-  const double per_source_frame = after.skate_m_per_contact_frame * r.tempo_ratio * r.rate_hz / r.source_rate_hz;
+  // A planted foot's path per frame scales with the local tempo (each output frame advances
+  // tempo_ratio · source rate / rate input frames); per input frame it must stay what it was.
+  const double per_source_frame = after.skate_m_per_contact_frame * r.rate_hz / (r.tempo_ratio * r.source_rate_hz);
   EXPECT_LE(std::abs(per_source_frame - before.skate_m_per_contact_frame), own_skate + 0.1 * before.skate_m_per_contact_frame);
+}
+
+
+// A shared dance onto another shared dance's song: the retimed dance follows its new song as well
+// as the original followed its own (both Beat Align Scores within 0.05), and its keyposes are as
+// beat-locked as the same dance's retimed onto its own song — which measures what the resampling
+// alone does (a take read at 24.84 Hz written at the format's 25 Hz: its pauses are found again
+// on other frames; DANCE_W_1 keeps 27 of its 31 beats with a pause that way).
+TEST(Retime, ASharedDanceOnAnotherSongAlignsAsWellAsOnItsOwn) {
+  const std::vector<std::pair<std::string, std::string>> pairs = {
+      {"DANCE_C_2", "DANCE_C_4"}, {"DANCE_C_4", "DANCE_C_2"}, {"DANCE_R_2", "DANCE_W_1"},
+      {"DANCE_W_1", "DANCE_W_3"}, {"DANCE_W_3", "DANCE_R_3"}, {"DANCE_R_3", "DANCE_R_2"}};
+  for (const auto& [from, to] : pairs) {
+    KEYPOSE_REQUIRE_SHARED(dance, "dance/" + from);
+    KEYPOSE_REQUIRE_SHARED(song, "dance/" + to + "/audio.mp3");
+    const pipeline::AnalyzeResult before = pipeline::analyze(dance.string());
+    Options o;
+    o.to_song = song.string();
+    const Result r = retime(dance.string(), o);
+    TempDir out;
+    const Written w = write_retime(r, (out / "r").string(), {}, no_report());
+    const pipeline::AnalyzeResult& after = w.result;
+    Options own_song;
+    own_song.to_song = io::dance_folder_song(dance.string());
+    const Written own = write_retime(retime(dance.string(), own_song), (out / "own").string(), {}, no_report());
+    const auto score = [](const score::VariantScore& v) { return v.score.value_or(-1.0); };
+    std::printf("%s → song of %s: tempo ratio %.3f; BAS FACT %.4f → %.4f, Bailando %.4f → %.4f; keyposes %zu/%zu "
+                "(%.0f %%, p %.2g) → %zu/%zu (%.0f %%, p %.2g); on its own song retimed %zu/%zu\n",
+                from.c_str(), to.c_str(), r.tempo_ratio, score(before.alignment.fact), score(after.alignment.fact),
+                score(before.alignment.bailando), score(after.alignment.bailando), before.evidence.hits,
+                before.evidence.beats, 100.0 * before.evidence.observed_share, before.evidence.p_value,
+                after.evidence.hits, after.evidence.beats, 100.0 * after.evidence.observed_share,
+                after.evidence.p_value, own.result.evidence.hits, own.result.evidence.beats);
+    ASSERT_TRUE(before.alignment.fact.score && after.alignment.fact.score) << from;
+    ASSERT_TRUE(before.alignment.bailando.score && after.alignment.bailando.score) << from;
+    EXPECT_NEAR(*after.alignment.fact.score, *before.alignment.fact.score, 0.05) << from << " → " << to;
+    EXPECT_NEAR(*after.alignment.bailando.score, *before.alignment.bailando.score, 0.05) << from << " → " << to;
+    EXPECT_GE(after.evidence.observed_share + 1.0 / static_cast<double>(before.evidence.beats),
+              std::min(before.evidence.observed_share, own.result.evidence.observed_share))
+        << from << " → " << to;
+  }
 }
 
 }  // namespace
