@@ -38,8 +38,8 @@ const char* extension_of(io::MotionFormat f) {
     case io::MotionFormat::c3d: return ".c3d";
     case io::MotionFormat::trc: return ".trc";
     case io::MotionFormat::csv: return ".csv";
-    case io::MotionFormat::bvh: return ".bvh";
-    case io::MotionFormat::amc: return ".bvh";
+    case io::MotionFormat::bvh:
+    case io::MotionFormat::amc: return ".bvh";  // an AMC is written as the BVH it converts to
     case io::MotionFormat::dance_folder: return "";
   }
   return "";
