@@ -22,6 +22,7 @@
 #include <optional>
 #include <string_view>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "core/atomic_file_internal.hpp"
@@ -791,6 +792,26 @@ AmcTake parse_amc(const std::string& path, double rate_hz, const std::string& as
   return take;
 }
 
+// The root's position and the rotation of its dofs (in their order, each applied after the ones
+// before it) on one frame's values `row`.
+std::pair<Vector3d, Matrix3d> root_pose(const Skeleton& sk, const double* row, double to_rad) {
+  Vector3d root_p = sk.root_position;
+  Matrix3d root_m = Matrix3d::Identity();
+  for (std::size_t k = 0; k < sk.root_order.size(); ++k) {
+    const double v = row[k];
+    switch (sk.root_order[k]) {
+      case Dof::tx: root_p.x() += v; break;
+      case Dof::ty: root_p.y() += v; break;
+      case Dof::tz: root_p.z() += v; break;
+      case Dof::rx: root_m = detail::axis_rotation(0, v * to_rad) * root_m; break;
+      case Dof::ry: root_m = detail::axis_rotation(1, v * to_rad) * root_m; break;
+      case Dof::rz: root_m = detail::axis_rotation(2, v * to_rad) * root_m; break;
+      case Dof::l: break;
+    }
+  }
+  return {root_p, root_m};
+}
+
 }  // namespace
 
 motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::string& asf_path) {
@@ -820,20 +841,7 @@ motion::RawMotion read_amc(const std::string& path, double rate_hz, const std::s
   for (std::size_t f = 0; f < frames; ++f) {
     const double* row = values.data() + f * per_frame;
     double* out = raw.positions.data() + f * points * 3;
-    Vector3d root_p = sk.root_position;
-    Matrix3d root_m = Matrix3d::Identity();
-    for (std::size_t k = 0; k < sk.root_order.size(); ++k) {
-      const double v = row[k];
-      switch (sk.root_order[k]) {
-        case Dof::tx: root_p.x() += v; break;
-        case Dof::ty: root_p.y() += v; break;
-        case Dof::tz: root_p.z() += v; break;
-        case Dof::rx: root_m = detail::axis_rotation(0, v * to_rad) * root_m; break;
-        case Dof::ry: root_m = detail::axis_rotation(1, v * to_rad) * root_m; break;
-        case Dof::rz: root_m = detail::axis_rotation(2, v * to_rad) * root_m; break;
-        case Dof::l: break;
-      }
-    }
+    const auto [root_p, root_m] = root_pose(sk, row, to_rad);
     const Matrix3d root_r = orientation * root_m;
     for (Eigen::Index k = 0; k < 3; ++k) out[k] = root_p[k];
     for (const std::size_t b : sk.fk_order) {
@@ -1010,20 +1018,7 @@ BvhDocument amc_to_bvh(const std::string& path, double rate_hz, const std::strin
     const double* row = take.values.data() + f * take.per_frame;
     double* out = doc.values.data() + f * count;
     const double* previous = f > 0 ? out - count : nullptr;
-    Vector3d root_p = sk.root_position;
-    Matrix3d root_m = Matrix3d::Identity();
-    for (std::size_t k = 0; k < sk.root_order.size(); ++k) {
-      const double v = row[k];
-      switch (sk.root_order[k]) {
-        case Dof::tx: root_p.x() += v; break;
-        case Dof::ty: root_p.y() += v; break;
-        case Dof::tz: root_p.z() += v; break;
-        case Dof::rx: root_m = detail::axis_rotation(0, v * to_rad) * root_m; break;
-        case Dof::ry: root_m = detail::axis_rotation(1, v * to_rad) * root_m; break;
-        case Dof::rz: root_m = detail::axis_rotation(2, v * to_rad) * root_m; break;
-        case Dof::l: break;
-      }
-    }
+    const auto [root_p, root_m] = root_pose(sk, row, to_rad);
     for (Eigen::Index k = 0; k < 3; ++k) out[k] = root_p[k];
     for (std::size_t k = 0; k < 3; ++k) reference[k] = previous != nullptr ? previous[3 + k] : 0.0;
     detail::channel_angles(orientation * root_m, root_axes.data(), 3, reference.data(), out + 3);

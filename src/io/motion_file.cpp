@@ -79,7 +79,10 @@ void ReadOptions::validate() const {
   }
 }
 
-motion::RawMotion read_motion(const std::string& path, const ReadOptions& options) {
+namespace {
+
+// The format of `path` once the options are valid for it: it exists, and an ASF goes with an AMC.
+MotionFormat checked_format(const std::string& path, const ReadOptions& options) {
   options.validate();
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path + ": no such file or folder");
@@ -87,10 +90,18 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
   if (!options.asf_path.empty() && format != MotionFormat::amc) {
     throw OptionError("asf_path: a skeleton file goes with an .amc motion, not with " + path);
   }
+  return format;
+}
+
+}  // namespace
+
+motion::RawMotion read_motion(const std::string& path, const ReadOptions& options) {
+  const MotionFormat format = checked_format(path, options);
   motion::RawMotion raw;
   switch (format) {
     case MotionFormat::dance_folder: {
       const fs::path p(path);
+      std::error_code ec;
       raw = read_dance_folder(fs::is_directory(p, ec) ? path : p.parent_path().string(),
                               options.dance_clock);
       break;
@@ -121,13 +132,7 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
 }
 
 BvhDocument read_as_bvh(const std::string& path, const ReadOptions& options) {
-  options.validate();
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path + ": no such file or folder");
-  const MotionFormat format = detect_format(path);
-  if (!options.asf_path.empty() && format != MotionFormat::amc) {
-    throw OptionError("asf_path: a skeleton file goes with an .amc motion, not with " + path);
-  }
+  const MotionFormat format = checked_format(path, options);
   if (format == MotionFormat::amc) {
     return amc_to_bvh(path, options.rate_hz > 0.0 ? options.rate_hz : kAmcDefaultRate_hz,
                       options.asf_path);

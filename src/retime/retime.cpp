@@ -18,7 +18,6 @@
 #include "core/text_internal.hpp"
 #include "keypose/beat/tracker.hpp"
 #include "keypose/error.hpp"
-#include "keypose/io/amc.hpp"
 #include "keypose/io/bvh.hpp"
 #include "keypose/sync/level.hpp"
 #include "retime/resample_internal.hpp"
@@ -212,10 +211,7 @@ Result retime(const std::string& input, const Options& options) {
   // A skeleton whose channels cannot be resampled as rotations is refused before the analysis.
   std::optional<io::BvhDocument> doc;
   if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc) {
-    const io::ReadOptions read = settings.options().read;
-    doc = out.format == io::MotionFormat::bvh ? io::read_bvh_document(motion_path)
-                                              : io::amc_to_bvh(motion_path, read.rate_hz > 0.0 ? read.rate_hz : 120.0,
-                                                               read.asf_path);
+    doc = io::read_as_bvh(motion_path, settings.options().read);
     (void)io::resample_bvh(*doc, {0.0}, doc->frame_time_s);
   }
 
