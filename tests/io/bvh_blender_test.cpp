@@ -1,5 +1,6 @@
 // Written BVH files opened by another program: Debian's Blender, headless, imports a converted
-// BVH and a resampled one (another frame count) and reports the frames of each (issue 18).
+// BVH, a resampled one (another frame count) and what `keypose retime` writes, and reports the
+// frames of each (issue 18).
 // Skipped visibly ("SKIPPED:") when blender is not installed.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,10 +9,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "keypose/audio/decode.hpp"
 #include "keypose/io/amc.hpp"
 #include "keypose/io/bvh.hpp"
 #include "support/test_data.hpp"
@@ -137,6 +140,26 @@ TEST(BvhInBlender, ConvertedAndResampledFilesOpenWithTheirFrameCounts) {
     add("cmu_05_02_retimed.bvh", resample_bvh(doc, times, 1.0 / 60.0));
   } else {
     std::printf("SKIPPED: shared data motion/amc not found: the AMC-converted case not opened in Blender\n");
+  }
+  if (const auto bandai = test::shared_path("motion/bvh/bandai1_dance-short_normal_001.bvh")) {
+    // What `keypose retime` writes: the shared dance on a 120-BPM click track, moved to 104 BPM.
+    std::vector<float> clicks(static_cast<std::size_t>(22050 * 66), 0.0f);
+    for (std::size_t b = 0; b < 130; ++b) {
+      for (std::size_t i = 0; i < 300; ++i) {
+        clicks[b * 11025 + 5512 + i] = static_cast<float>(0.8 * std::exp(-static_cast<double>(i) / 50.0) *
+                                                          std::sin(0.9 * static_cast<double>(i)));
+      }
+    }
+    audio::write_wav((tmp / "clicks.wav").string(), clicks, 1, 22050.0);
+    const auto run = test::run_cli("retime " + test::q(*bandai) + " --audio " + test::q(tmp / "clicks.wav") +
+                                   " --tempo-bpm 104 --report none --out " + test::q(tmp / "retimed"));
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const auto map = nlohmann::json::parse(test::read_text(tmp / "retimed" / "retime.json"));
+    const fs::path p = tmp / "retimed" / "motion.bvh";
+    files.push_back(p);
+    expected[p.string()] = Expected{map["frames"].get<std::size_t>(), 30};
+  } else {
+    std::printf("SKIPPED: shared data motion/bvh not found: a retimed shared BVH not opened in Blender\n");
   }
   const auto imported = import_in_blender(tmp, files);
   for (const auto& [path, want] : expected) {
