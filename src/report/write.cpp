@@ -446,6 +446,7 @@ void write_file(const std::string& path, std::string_view content) {
 
 std::vector<std::string> write_files(const std::string& out_dir_string,
                                      const std::vector<ExtraFile>& files) {
+  if (out_dir_string.empty()) throw OptionError("--out: an output folder is needed");
   const fs::path out_dir = fs::absolute(fs::path(out_dir_string)).lexically_normal();
   std::error_code ec;
   const bool exists = fs::exists(out_dir, ec);

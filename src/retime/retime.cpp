@@ -205,7 +205,8 @@ Result retime(const std::string& input, const Options& options) {
   out.input = motion_path;
   out.format = io::detect_format(motion_path);
   if (!options.to_song.empty() && !fs::is_regular_file(options.to_song, ec)) {
-    throw InputError(options.to_song + ": no such song file");
+    throw InputError(options.to_song + (fs::exists(options.to_song, ec) ? ": is not a file (a song file is needed)"
+                                                                        : ": no such song file"));
   }
 
   // A skeleton whose channels cannot be resampled as rotations is refused before the analysis.

@@ -131,6 +131,7 @@ std::string retime_json(const Result& r, const std::string& motion_written, cons
 
 Written write_retime(const Result& r, const std::string& out_dir, const pipeline::AnalyzeSettings& settings,
                      const report::OutputOptions& outputs) {
+  if (out_dir.empty()) throw OptionError("--out: an output folder is needed");
   const fs::path dir = fs::absolute(fs::path(out_dir)).lexically_normal();
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {

@@ -210,5 +210,22 @@ TEST(RetimeCli, AMotionWithoutKeyposesAndABvhTheWriterCannotStateAreRefused) {
   EXPECT_FALSE(fs::exists(out / "r"));
 }
 
+
+TEST(RetimeCli, AnEmptyOutputFolderNameIsRefusedBeforeAnyWork) {
+  // A shell variable that was not set: `--out "$OUT"`. Refused, never the current folder, never
+  // an internal error.
+  const std::vector<std::string> commands = {"retime " + q(dance().folder) + " --tempo-bpm 120",
+                                             "analyze " + q(dance().folder), "demo --duration-s 10"};
+  for (const std::string& cmd : commands) {
+    const auto r = run_cli(cmd + " --report none --out ''");
+    EXPECT_EQ(r.exit_code, 1) << cmd << "\n" << r.err;
+    EXPECT_NE(r.err.find("--out: an output folder is needed"), std::string::npos) << cmd << "\n" << r.err;
+  }
+  const auto r = run_cli("retime " + q(dance().folder) + " --to " + q(dance().dir.path()) + " --report none --out " +
+                         q(dance().dir / "never"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("is not a file"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace keypose

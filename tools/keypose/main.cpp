@@ -353,7 +353,13 @@ AnalyzeOptions finish_options(const AnalyzeFlags& flags, const keypose::motion::
   return o;
 }
 
+// An output folder option given as "" (a shell variable that was not set): refused before any work.
+void require_out(const std::string& out_dir) {
+  if (out_dir.empty()) throw keypose::OptionError("--out: an output folder is needed");
+}
+
 int run_analyze(const std::string& motion_path, const std::string& out_dir, const AnalyzeFlags& flags) {
+  require_out(out_dir);
   const AnalyzeOptions base = flags.options();
   base.validate();
   keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(motion_path, base);
@@ -585,6 +591,7 @@ int run_beats(const BeatsFlags& f) {
 
 int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_options,
              const AnalyzeFlags& flags) {
+  require_out(out_dir);
   demo_options.validate();
   const AnalyzeOptions base = flags.options();
   base.validate();
@@ -1030,6 +1037,7 @@ struct RetimeFlags {
 };
 
 int run_retime(RetimeFlags& f) {
+  require_out(f.out);
   f.options.analysis = f.analysis.settings();
   if (f.start_beat_given) f.options.start_beat = f.start_beat;
   const keypose::retime::Result r = keypose::retime::retime(f.input, f.options);
