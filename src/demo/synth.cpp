@@ -171,6 +171,7 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
       constexpr double kEpsilonS = 1e-9;
       if (m - half >= -kEpsilonS && m + half <= last_frame_s + kEpsilonS) {
         truth.keypose_frames.push_back(frame);
+        truth.keypose_poses.push_back(choreo.pose_of(k));
       }
     } else if (frame < frames) {
       truth.through_frames.push_back(frame);
@@ -195,6 +196,7 @@ std::string truth_to_json(const Truth& truth, double rate_hz) {
         {"drift", truth.song_drift},
         {"offset_s", truth.true_offset_s},
         {"rate_ratio", truth.true_rate_ratio}}},
+      {"vocabulary", truth.keypose_poses},
   };
   return doc.dump(2) + "\n";
 }

@@ -82,6 +82,7 @@ void AnalyzeOptions::validate() const {
   keypose.validate();
   sync.validate();
   score.validate();
+  vocabulary.validate();
   if (audio_offset_s && !std::isfinite(*audio_offset_s)) {
     throw OptionError("audio_offset_s: must be a finite number of seconds");
   }
@@ -233,6 +234,10 @@ AnalyzeResult analyze(motion::Clip clip, const AnalyzeOptions& options,
   for (const auto& k : r.keyposes.keyposes) frames.push_back(k.frame);
   r.reduction = reduce::reduce(clip, frames, options.reduce);
   for (const auto& w : r.reduction.warnings) r.warnings.push_back("reduce: " + w);
+  r.vocabulary_input = vocab::input_from(clip, r.keyposes, r.pauses.candidates, r.beats_motion_s,
+                                         r.sync.measure.bar.beats_per_cycle, options.reduce.space);
+  r.vocabulary = vocab::build(r.vocabulary_input, options.vocabulary);
+  for (const auto& w : r.vocabulary.warnings) r.warnings.push_back("vocabulary: " + w);
   r.clip = std::move(clip);
   return r;
 }

@@ -74,6 +74,7 @@ AnalyzeOptions AnalyzeSettings::options() const {
   o.audio_offset_s = audio_offset_s;
   o.reduce.space = reduce::parse_pose_space(pose);
   o.reduce.dim = dim;
+  o.vocabulary.classes = classes;
   o.keypose.window_s = window_s;
   o.window_on_dancer = window_centre == "dancer";
   o.sync.mode = sync::parse_mode(sync);

@@ -312,6 +312,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
       {"alignment", alignment_object(r)},
       {"pose_space", reduce::to_string(r.reduction.space)},
       {"dim", r.reduction.dim},
+      {"vocabulary", ordered_json::parse(vocab::to_json(r.vocabulary, r.vocabulary_input))},
       {"pca",
        {{"keypose", basis_json(r.reduction.keypose.get())},
         {"uniform", basis_json(r.reduction.uniform.get())},
@@ -369,6 +370,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
         {"beat_level", sync::to_string(o.beat_level)},
         {"pose", reduce::to_string(o.reduce.space)},
         {"dim", o.reduce.dim},
+        {"classes", o.vocabulary.classes},
         {"audio_offset_s", o.audio_offset_s ? num(*o.audio_offset_s) : ordered_json(nullptr)}}},
       {"warnings", r.warnings},
   };

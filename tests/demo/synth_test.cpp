@@ -731,6 +731,7 @@ TEST(SynthDemo, TruthToJsonHasTheDocumentedKeys) {
   t.tempo_bpm = 120.0;
   t.beats_s = {0.25, 0.75};
   t.keypose_frames = {6, 19};
+  t.keypose_poses = {0, 1};
   t.through_frames = {31};
   t.audio_offset_s = 1.5;
   const json j = json::parse(truth_to_json(t, 25.0));
@@ -746,7 +747,8 @@ TEST(SynthDemo, TruthToJsonHasTheDocumentedKeys) {
   EXPECT_DOUBLE_EQ(j.at("sync").at("offset_error_s").get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j.at("sync").at("drift").get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j.at("sync").at("rate_ratio").get<double>(), 1.0);
-  EXPECT_EQ(j.size(), 8u);
+  EXPECT_EQ(j.at("vocabulary").get<std::vector<std::size_t>>(), t.keypose_poses);
+  EXPECT_EQ(j.size(), 9u);
 }
 
 TEST(SynthDemo, DefaultOptionsAreValid) { EXPECT_NO_THROW(DemoOptions{}.validate()); }

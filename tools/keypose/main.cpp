@@ -17,6 +17,7 @@
 #include <iostream>
 #include <limits>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -50,6 +51,7 @@
 #include "keypose/study/server.hpp"
 #include "keypose/study/store.hpp"
 #include "keypose/study/study.hpp"
+#include "keypose/vocab/vocabulary.hpp"
 
 namespace {
 
@@ -140,6 +142,11 @@ struct AnalyzeFlags {
     cmd.add_option("--dim", s.dim, "Latent dimension d (the paper's choice: 3), 1 to 3 × the markers")
         // The text only (a whole number); the range, which depends on the markers, is the library's.
         ->check(whole_number(0, kAnyCount, "a whole number from 1 to 3 × the markers", "1..3×markers"))
+        ->capture_default_str();
+    cmd.add_option("--classes", s.classes,
+                   "Pose vocabulary: the number of pose classes (0 = chosen from the data: the best "
+                   "silhouette among the cuts within the same-pose bound, docs/method.md §8)")
+        ->check(whole_number(0, kAnyCount, "0 or a whole number up to the keyposes", "0|K"))
         ->capture_default_str();
     cmd.add_option("--window-s", s.window_s, "A candidate within ± this of a beat makes a keypose (s)")
         ->capture_default_str();
@@ -301,6 +308,20 @@ void print_evidence(const keypose::pipeline::AnalyzeResult& r) {
               100.0 * e.chance_share, e.p_value);
 }
 
+// The pose vocabulary in two lines: its classes and its pattern.
+void print_vocabulary(const keypose::vocab::Result& v) {
+  if (v.classes.empty()) {
+    std::printf("vocab    no classes (no keyposes)\n");
+    return;
+  }
+  double spread = 0.0;
+  for (const auto& c : v.classes) spread = std::max(spread, c.spread_m);
+  std::printf("vocab    %s (chosen by %s; silhouette %.2f, largest spread %.0f mm)\n",
+              count_of(v.classes.size(), "pose class", "pose classes").c_str(), v.chosen_by.c_str(),
+              v.silhouette, 1000.0 * spread);
+  std::printf("pattern  %s\n", v.pattern.text.c_str());
+}
+
 void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string& out_dir) {
   std::printf("motion   %s: %s at %g Hz (%zu valid), %s\n", r.clip.source().c_str(),
               count_of(r.clip.frames(), "frame").c_str(), r.clip.rate_hz(), r.clip.valid_frames(),
@@ -336,6 +357,7 @@ void print_summary(const keypose::pipeline::AnalyzeResult& r, const std::string&
     for (double c : b->contribution) std::printf("  %s%%", pct(c).c_str());
     std::printf("  %14.3f  %19.4f\n", b->errors.error_total_m, b->errors.mean_marker_error_m);
   }
+  print_vocabulary(r.vocabulary);
   for (const auto& w : r.warnings) std::printf("warning  %s\n", w.c_str());
   std::printf("results  %s\n", out_dir.c_str());
 }
@@ -612,6 +634,27 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   std::printf("truth    tempo %.1f BPM; %zu true keyposes, %zu found, %zu matched within ±1 frame: "
               "precision %.3f, recall %.3f\n",
               truth.tempo_bpm, s.truth, s.detected, s.matched, s.precision, s.recall);
+  {
+    // The recovered classes against the true poses, over the keyposes found within ±1 frame of
+    // a true one.
+    std::vector<std::size_t> true_class, found_class;
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      for (std::size_t j = 0; j < truth.keypose_frames.size(); ++j) {
+        const std::size_t t = truth.keypose_frames[j];
+        if ((found[i] > t ? found[i] - t : t - found[i]) <= 1) {
+          true_class.push_back(truth.keypose_poses[j]);
+          found_class.push_back(result.vocabulary.sequence[i]);
+          break;
+        }
+      }
+    }
+    if (true_class.size() >= 2) {
+      std::printf("truth    vocabulary: %zu true poses, %zu classes found; adjusted Rand index %.3f over %zu "
+                  "matched keyposes\n",
+                  std::set<std::size_t>(truth.keypose_poses.begin(), truth.keypose_poses.end()).size(), result.vocabulary.classes.size(),
+                  keypose::vocab::adjusted_rand_index(true_class, found_class), true_class.size());
+    }
+  }
   if (truth.song_offset_error_s != 0.0 || truth.song_drift != 0.0) {
     const keypose::sync::Alignment& u = result.sync.used;
     std::printf("truth    sync: offset %.3f s (found %.3f s, %+.1f ms), clock ratio %.6f (found %.6f, "
@@ -620,6 +663,58 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
                 truth.true_rate_ratio, u.rate_ratio, (u.rate_ratio - truth.true_rate_ratio) * 1e6);
   }
   print_report_path(out_dir, flags);
+  return kExitOk;
+}
+
+// `keypose vocabulary OUT_A OUT_B …`: one shared vocabulary of analysed dances (docs/method.md §8).
+struct VocabularyFlags {
+  std::vector<std::string> analyses;
+  std::string out;
+  std::size_t classes = 0;
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("ANALYSIS_DIR", analyses, "Folders written by `keypose analyze` (or batch items)")->required();
+    cmd.add_option("--out", out,
+                   "Write the shared vocabulary as JSON: a FILE, or a folder (DIR/vocabulary.json); "
+                   "default: only the text summary");
+    cmd.add_option("--classes", classes, "Number of pose classes (0 = chosen from the data)")
+        ->check(whole_number(0, kAnyCount, "0 or a whole number up to the keyposes", "0|K"))
+        ->capture_default_str();
+  }
+};
+
+int run_vocabulary(const VocabularyFlags& f) {
+  keypose::vocab::Options options;
+  options.classes = f.classes;
+  options.validate();
+  std::vector<keypose::vocab::Dance> dances;
+  for (const auto& dir : f.analyses) dances.push_back(keypose::vocab::read_analysis(dir));
+  const keypose::vocab::Shared s = keypose::vocab::build_shared(dances, options);
+  if (!f.out.empty()) {
+    std::error_code ec;
+    const bool dir = fs::is_directory(f.out, ec) || f.out.ends_with('/');
+    if (dir) fs::create_directories(f.out, ec);
+    keypose::report::write_file(dir ? (fs::path(f.out) / "vocabulary.json").string() : f.out,
+                                keypose::vocab::to_json(s));
+  }
+  const keypose::vocab::Result& v = s.vocabulary;
+  std::printf("vocab    %s over %s of %s, %s in common (chosen by %s; silhouette %.2f)\n",
+              count_of(v.classes.size(), "pose class", "pose classes").c_str(),
+              count_of(v.sequence.size(), "keypose").c_str(), count_of(s.dances.size(), "dance").c_str(),
+              count_of(s.markers.size(), "marker").c_str(), v.chosen_by.c_str(), v.silhouette);
+  for (const auto& c : v.classes) {
+    std::printf("  %-4s %3zu members, spread %3.0f mm, exemplar %s keypose %zu\n", c.label.c_str(), c.members.size(),
+                1000.0 * c.spread_m, s.dances[s.dance_of[c.medoid]].name.c_str(), s.index_in_dance[c.medoid]);
+  }
+  for (const auto& d : s.dances) {
+    std::string missed;
+    for (std::size_t c : d.missed) missed += (missed.empty() ? "" : " ") + keypose::vocab::class_label(c);
+    std::printf("dance    %s: %s, %zu of %zu classes hit%s%s; scale ×%.3f\n", d.name.c_str(),
+                count_of(d.keyposes, "keypose").c_str(), d.hit.size(), v.classes.size(),
+                missed.empty() ? "" : ", missed ", missed.c_str(), d.scale);
+    std::printf("         %s\n", d.pattern.text.c_str());
+  }
+  for (const auto& w : s.warnings) std::printf("warning  %s\n", w.c_str());
+  for (const auto& w : v.warnings) std::printf("warning  %s\n", w.c_str());
   return kExitOk;
 }
 
@@ -1176,6 +1271,13 @@ static int run(int argc, char** argv) {
   RetimeFlags retime_flags;
   retime_flags.add_to(*retime);
 
+  // vocabulary
+  auto* vocabulary = app.add_subcommand(
+      "vocabulary", "One pose vocabulary of several analysed dances of one choreography: shared pose "
+                    "classes, which dancer hit which (markers matched by name, body size normalised)");
+  VocabularyFlags vocabulary_flags;
+  vocabulary_flags.add_to(*vocabulary);
+
   // demo
   auto* demo = app.add_subcommand(
       "demo", "Synthesise a dance with known keyposes and music to match, then analyse it");
@@ -1250,6 +1352,7 @@ static int run(int argc, char** argv) {
     if (*convert) return run_convert(convert_in, convert_out, convert_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
     if (*retime) return run_retime(retime_flags);
+    if (*vocabulary) return run_vocabulary(vocabulary_flags);
     if (*study_create) return run_study_create(study_create_flags);
     if (*study_results) return run_study_results(study_results_flags);
     if (*study_serve) return run_study_serve(study_serve_flags);

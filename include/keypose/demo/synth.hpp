@@ -41,6 +41,7 @@ struct Truth {
   double tempo_bpm = 0.0;
   std::vector<double> beats_s;            ///< motion time of every beat inside the motion
   std::vector<std::size_t> keypose_frames;  ///< frames where a pose is held on a beat
+  std::vector<std::size_t> keypose_poses;   ///< per keypose frame: which of the 8 poses it holds (0 … 7)
   std::vector<std::size_t> through_frames;  ///< beat frames the figure moves through
   double audio_offset_s = 0.0;            ///< song time of motion frame 0, as config.json says
   int beats_per_bar = 4;
@@ -59,7 +60,7 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options = {});
 
 /// The truth as JSON: {"tempo_bpm", "beats_s", "keyposes": {"frames": [...], "time_s": [...]},
 /// "through_frames", "audio_offset_s", "rate_hz", "beats_per_bar", "sync": {"offset_error_s",
-/// "drift", "offset_s", "rate_ratio"}}.
+/// "drift", "offset_s", "rate_ratio"}, "vocabulary": [the pose 0 … 7 of each true keypose]}.
 std::string truth_to_json(const Truth& truth, double rate_hz);
 
 }  // namespace keypose::demo

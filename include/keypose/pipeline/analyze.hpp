@@ -16,6 +16,7 @@
 #include "keypose/score/alignment.hpp"
 #include "keypose/sync/level.hpp"
 #include "keypose/sync/sync.hpp"
+#include "keypose/vocab/vocabulary.hpp"
 
 namespace keypose::pipeline {
 
@@ -38,6 +39,8 @@ struct AnalyzeOptions {
   /// The alignment scores (BAS, FACT and Bailando): their rate, 60 Hz by default
   /// (docs/method.md, "Alignment scores").
   score::Options score;
+  /// The pose vocabulary of the keyposes (docs/method.md §8): classes 0 = chosen from the data.
+  vocab::Options vocabulary;
   /// Song file; empty = the song found beside the motion (a dance folder's audio.*).
   std::string audio_path;
   /// Song time at which motion frame 0 plays; unset = what the motion's files say (0 if nothing).
@@ -75,6 +78,10 @@ struct AnalyzeResult {
   score::Alignment alignment;
   /// How close each keypose's nearest justifying pause candidate is to its beat's frame.
   score::CandidateShare keypose_candidates;
+  /// The keyposes' poses in the PCA's pose space and their beats (what the vocabulary clusters,
+  /// written to result.json for `keypose vocabulary`), and the vocabulary found.
+  vocab::Input vocabulary_input;
+  vocab::Result vocabulary;
   AnalyzeOptions options;
   std::vector<std::string> warnings;  ///< every stage's warnings, prefixed by the stage
 };

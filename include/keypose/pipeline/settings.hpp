@@ -55,6 +55,7 @@ struct AnalyzeSettings {
   std::string window_centre = "beat";  ///< --window-centre: beat | dancer
   std::string pose = reduce::to_string(reduce::Options{}.space);  ///< --pose: world | relative | heading
   std::size_t dim = reduce::Options{}.dim;  ///< --dim
+  std::size_t classes = 0;  ///< --classes: pose vocabulary classes; 0 = chosen from the data
 
   /// Calls f(name, field) for every field above, in that order, `field` a const reference: the one
   /// list of the settings by name (the batch's record and resume fingerprint, docs/batch.md).
@@ -92,6 +93,7 @@ struct AnalyzeSettings {
     f("window_centre", window_centre);
     f("pose", pose);
     f("dim", dim);
+    f("classes", classes);
   }
 
   /// The library's options (weights excepted: they need the motion's marker names, see
