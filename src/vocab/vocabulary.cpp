@@ -366,25 +366,32 @@ Result build(const Input& in, const Options& options) {
       k = 1;
       r.chosen_by = "same-pose bound";
     } else {
+      // Silhouette over the cuts whose classes stay within the same-pose bound; when those need
+      // more classes than the cap (real dances rarely repeat a pose within a few centimetres),
+      // over every cut up to the cap, and the spreads say how loose the classes are.
       const std::size_t upper = std::min(options.max_classes, n - 1);
-      if (r.min_classes > upper) {
-        k = r.min_classes;
+      std::size_t lower = r.min_classes;
+      r.chosen_by = "silhouette";
+      if (upper < 2) {  // two keyposes apart, or a cap of 1: no silhouette to compare
+        lower = upper + 1;
+        k = std::min(r.min_classes, options.max_classes);
         r.chosen_by = "same-pose bound";
-        if (r.min_classes > options.max_classes) {
-          r.warnings.push_back(std::to_string(r.min_classes) + " keypose groups lie further apart than the same-pose bound (" +
-                               std::to_string(static_cast<int>(std::lround(options.same_pose_m * 1000))) +
-                               " mm): more classes than the automatic cap of " + std::to_string(options.max_classes));
+      } else if (lower > upper) {
+        lower = 2;
+        r.chosen_by = "silhouette beyond the same-pose bound";
+        r.warnings.push_back("the keyposes are more varied than " + std::to_string(upper) + " classes within " +
+                             std::to_string(static_cast<int>(std::lround(options.same_pose_m * 1000))) +
+                             " mm can hold (" + std::to_string(r.min_classes) +
+                             " would be needed): the classes are chosen by silhouette alone and hold poses "
+                             "further apart (see their spreads)");
+      }
+      double best = -2.0;
+      for (std::size_t c = lower; c <= upper; ++c) {
+        const double sc = silhouette(dist, tree.cut(c));
+        if (sc > best + 1e-12) {
+          best = sc;
+          k = c;
         }
-      } else {
-        double best = -2.0;
-        for (std::size_t c = r.min_classes; c <= upper; ++c) {
-          const double s = silhouette(dist, tree.cut(c));
-          if (s > best + 1e-12) {
-            best = s;
-            k = c;
-          }
-        }
-        r.chosen_by = "silhouette";
       }
     }
     labels = tree.cut(k);
@@ -597,6 +604,7 @@ Dance read_analysis(const std::string& dir) {
     Dance d;
     d.name = dir;
     d.names = doc.at("input").at("motion").at("names").get<std::vector<std::string>>();
+    d.pose_space = doc.value("pose_space", std::string("heading"));
     const json& v = doc["vocabulary"];
     d.input.markers = d.names.size();
     d.input.beats = v.at("beats").get<std::size_t>();
@@ -624,6 +632,17 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
   options.validate();
   if (dances.empty()) throw InputError("vocabulary: no dances given");
   Shared s;
+  for (const Dance& d : dances) {
+    if (d.pose_space != dances.front().pose_space) {
+      throw InputError("vocabulary: " + d.name + " was analysed in the " + d.pose_space + " pose space and " +
+                       dances.front().name + " in the " + dances.front().pose_space +
+                       " one: analyse them with the same --pose");
+    }
+  }
+  if (dances.front().pose_space == "world") {
+    s.warnings.push_back("world pose space: the dancers' poses include where they stand on the floor, so the "
+                         "shared classes mix pose and place (analyse with --pose heading)");
+  }
   // Markers in every dance, in the first dance's order.
   for (const auto& name : dances.front().names) {
     const bool everywhere = std::all_of(dances.begin(), dances.end(), [&](const Dance& d) {
@@ -661,30 +680,52 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
       s.warnings.push_back(d.name + ": " + std::to_string(h.dropped.size()) +
                            " marker(s) not in every dance dropped: " + list);
     }
-    // Common markers of each keypose; its size: RMS distance of its markers from their centroid.
-    double size2 = 0.0;
     for (std::size_t k = 0; k < h.keyposes; ++k) {
       const double* p = d.input.poses_m.data() + k * d.input.markers * 3;
-      double c[3] = {0, 0, 0};
-      for (std::size_t j : index) {
-        for (int a = 0; a < 3; ++a) c[a] += p[j * 3 + static_cast<std::size_t>(a)] / static_cast<double>(m);
-      }
-      for (std::size_t j : index) {
-        for (int a = 0; a < 3; ++a) {
-          const double v = p[j * 3 + static_cast<std::size_t>(a)];
-          poses[di].push_back(v);
-          size2 += (v - c[a]) * (v - c[a]);
-        }
-      }
+      for (std::size_t j : index) poses[di].insert(poses[di].end(), p + j * 3, p + j * 3 + 3);
     }
-    scales[di] = h.keyposes > 0 ? std::sqrt(size2 / static_cast<double>(h.keyposes * m)) : 0.0;
     s.dances.push_back(std::move(h));
   }
+  // Body size: the mean length of the "bones", the marker pairs whose distance varies least over
+  // every dance's keyposes (coefficient of variation, its largest over the dances; the fifth of
+  // the pairs with the lowest), so that the size does not depend on the poses a dancer hit.
+  const std::size_t pairs = m * (m - 1) / 2;
+  std::vector<double> worst_cv(pairs, 0.0);
+  std::vector<std::vector<double>> pair_mean(dances.size(), std::vector<double>(pairs, 0.0));
+  for (std::size_t di = 0; di < dances.size(); ++di) {
+    const std::size_t kp = dances[di].input.keyposes();
+    if (kp == 0) continue;
+    std::size_t q = 0;
+    for (std::size_t a = 0; a < m; ++a) {
+      for (std::size_t b = a + 1; b < m; ++b, ++q) {
+        double sum = 0.0, sum2 = 0.0;
+        for (std::size_t k = 0; k < kp; ++k) {
+          const double* p = poses[di].data() + k * m * 3;
+          const double len = std::hypot(p[a * 3] - p[b * 3], p[a * 3 + 1] - p[b * 3 + 1], p[a * 3 + 2] - p[b * 3 + 2]);
+          sum += len;
+          sum2 += len * len;
+        }
+        const double mean = sum / static_cast<double>(kp);
+        const double var = std::max(0.0, sum2 / static_cast<double>(kp) - mean * mean);
+        pair_mean[di][q] = mean;
+        const double cv = mean > 0.0 ? std::sqrt(var) / mean : std::numeric_limits<double>::infinity();
+        worst_cv[q] = std::max(worst_cv[q], cv);
+      }
+    }
+  }
+  std::vector<std::size_t> order(pairs);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return worst_cv[x] < worst_cv[y]; });
+  const std::size_t bones = std::max<std::size_t>(1, pairs / 5);
   double mean_scale = 0.0;
   std::size_t sized = 0;
-  for (double sc : scales) {
-    if (sc > 0.0) {
-      mean_scale += sc;
+  for (std::size_t di = 0; di < dances.size(); ++di) {
+    if (dances[di].input.keyposes() == 0) continue;
+    double len = 0.0;
+    for (std::size_t i = 0; i < bones; ++i) len += pair_mean[di][order[i]];
+    scales[di] = len / static_cast<double>(bones);
+    if (scales[di] > 0.0) {
+      mean_scale += scales[di];
       ++sized;
     }
   }

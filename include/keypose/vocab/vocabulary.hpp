@@ -4,8 +4,11 @@
 //   d(a, b)  = sqrt( (1/N) Σ_j ‖a_j − b_j‖² )       RMS over the N markers of the per-marker
 //                                                   distance, in the PCA's pose space, metres
 //   clusters = average-linkage agglomeration of d (UPGMA), cut at K classes
-//   K        = --classes, or the best mean silhouette among the cuts whose last merge stays
-//              within kSamePoseM (a class never joins poses further apart than that)
+//   K        = --classes; else 1 when every merge stays within kSamePoseM (one pose); else the
+//              best mean silhouette among the cuts K ≤ kMaxAutoClasses whose merges stay within
+//              kSamePoseM (a class never joins poses further apart than that), or, when no such
+//              cut has K ≤ kMaxAutoClasses (real dances: their keyposes are ≥ 6 cm apart), the
+//              best silhouette among all cuts 2 ≤ K ≤ kMaxAutoClasses, with a warning
 //   medoid   = the member with the least summed distance to the others; spread = RMS distance
 //              of the members to it
 //   pattern  = the shortest period p (beats) whose per-position majority explains at least
@@ -99,7 +102,9 @@ struct Result {
   std::vector<std::size_t> sequence;   ///< class id per keypose, keypose order
   std::vector<int> beat_sequence;      ///< class id per beat (−1: no keypose)
   std::string beat_string;             ///< the same as letters, '.' for none (classes ≤ 26)
-  std::string chosen_by;               ///< "option", "silhouette", "same-pose bound" or "single keypose"/"none"
+  /// "option", "silhouette", "silhouette beyond the same-pose bound", "same-pose bound",
+  /// "single keypose" or "none"
+  std::string chosen_by;
   double silhouette = 0.0;             ///< mean silhouette of the cut (0 for K = 1 or K = n)
   std::size_t min_classes = 0;         ///< smallest K whose merges stay within same_pose_m
   std::vector<double> merge_heights_m; ///< the n − 1 merge heights, ascending (average linkage)
@@ -156,6 +161,7 @@ struct Dance {
   std::string name;                 ///< the analysis folder
   std::vector<std::string> names;   ///< marker names
   Input input;
+  std::string pose_space = "heading";  ///< the pose space of input.poses_m (result.json pose_space)
 };
 
 /// Reads an analysis folder written by `keypose analyze` (its result.json and the keypose poses in
@@ -184,9 +190,10 @@ struct Shared {
 };
 
 /// One shared vocabulary of several dances: markers matched by name (the ones not in every dance
-/// dropped and listed), each dance scaled to the mean body size (RMS marker distance from the body
-/// centre over its keyposes), then all keyposes clustered together. Throws InputError when the
-/// dances share fewer than 2 markers or none has 2 keyposes.
+/// dropped and listed), each dance scaled to the mean body size (the mean length of its "bones": the
+/// fifth of the marker pairs whose distance varies least over the keyposes of every dance), then
+/// all keyposes clustered together. Throws InputError when the dances share fewer than 2 markers,
+/// have fewer than 2 keyposes in all, or were analysed in different pose spaces.
 Shared build_shared(const std::vector<Dance>& dances, const Options& options = {});
 
 /// result.json's `vocabulary` object (docs/output.md) of one dance, with its keypose poses.
