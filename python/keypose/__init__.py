@@ -43,6 +43,7 @@ from ._keypose import (  # noqa: F401  (the public API)
     select_keyposes,
     track_beats,
     uniform_frames,
+    vocabulary,
     write_motion,
 )
 
@@ -52,5 +53,5 @@ __all__ = [
     "analysis", "analyze", "analyze_defaults", "beat_align_score", "beat_alignment", "evaluate", "find_pauses",
     "marker_velocities", "pose_frames", "prepare", "read_motion", "read_raw_motion", "reduce", "retime",
     "select_keyposes",
-    "track_beats", "uniform_frames", "write_motion",
+    "track_beats", "uniform_frames", "vocabulary", "write_motion",
 ]

@@ -420,7 +420,7 @@ def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
             weights_preset: Literal["uniform", "extremities"] | None = None,
             default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,
             tempo_hint_bpm: float = 0.0, constant_tempo: bool = False, window_s: float = 0.1,
-            pose: PoseSpace = "heading", dim: int = 3) -> dict:
+            pose: PoseSpace = "heading", dim: int = 3, classes: int = 0) -> dict:
     """The method end to end: exactly the dict of result.json."""
 
 def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
@@ -438,7 +438,7 @@ def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
              weights_preset: Literal["uniform", "extremities"] | None = None,
              default_weight: float = 1.0, min_bpm: float = 40.0, max_bpm: float = 250.0,
              tempo_hint_bpm: float = 0.0, constant_tempo: bool = False, window_s: float = 0.1,
-             pose: PoseSpace = "heading", dim: int = 3) -> Analysis:
+             pose: PoseSpace = "heading", dim: int = 3, classes: int = 0) -> Analysis:
     """As analyze(), with everything as objects and arrays."""
 
 class RetimeKnots(TypedDict):
@@ -452,6 +452,11 @@ def retime(input: PathLike, *, to: PathLike | None = None, tempo_bpm: float | No
     """A dance moved onto other music beat for beat (keypose retime): the retimed motion as
     stored (positions frames x points x 3, the input's unit), rate_hz, audio_offset_s,
     source_frames, knots and keyposes (RetimeKnots), tempo_ratio, start_beat, warnings, written."""
+
+def vocabulary(*analyses: PathLike, classes: int = 0, out: PathLike | None = None) -> dict:
+    """One pose vocabulary of analysed dances (keypose vocabulary): the dict its --out FILE
+    holds: markers, dances (sequence, hit, missed, dropped_markers, scale, pattern), vocabulary
+    (classes: id, label, medoid_frame, members, spread_m, …) and warnings."""
 
 def analyze_defaults() -> dict[str, object]:
     """{option: default} of analyze()'s keyword options."""

@@ -85,10 +85,11 @@ std::string path_of(py::handle obj, const char* what);
 enum class Group : unsigned {
   read = 1, audio = 2, prepare = 4, pause = 8, beat = 16, keypose = 32, reduce = 64,
   sync = 128,  ///< the clock between motion and song, and the beat level (analyze() only)
+  vocabulary = 256,  ///< the pose vocabulary (analyze() only)
 };
 constexpr unsigned operator|(Group a, Group b) { return static_cast<unsigned>(a) | static_cast<unsigned>(b); }
 constexpr unsigned operator|(unsigned a, Group b) { return a | static_cast<unsigned>(b); }
-constexpr unsigned kAllGroups = 255;
+constexpr unsigned kAllGroups = 511;
 constexpr unsigned kMotionGroups = Group::read | Group::prepare;
 
 /// Settings parsed from keyword arguments, plus what Python can give and the CLI cannot.
@@ -173,5 +174,6 @@ void bind_motion(py::module_& m);
 void bind_stages(py::module_& m);
 void bind_analysis(py::module_& m);
 void bind_retime(py::module_& m);
+void bind_vocabulary(py::module_& m);
 
 }  // namespace keypose::python

@@ -233,7 +233,7 @@ const std::vector<Spec>& specs() {
                      "pose space for PCA: \"world\" | \"relative\" | \"heading\""));
     t.push_back(number("dim", &AnalyzeSettings::dim, Group::reduce, "latent dimension d (the paper's: 3)",
                        "a whole number from 1 to 3 × the markers"));
-    t.push_back(number("classes", &AnalyzeSettings::classes, Group::reduce,
+    t.push_back(number("classes", &AnalyzeSettings::classes, Group::vocabulary,
                        "pose vocabulary classes (0 = chosen from the data)",
                        "0 or a whole number up to the keyposes"));
     return t;

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/atomic_file_internal.hpp"
 #include "keypose/error.hpp"
 
 namespace keypose::vocab {
@@ -577,6 +578,19 @@ std::string to_json(const Shared& s) {
                       {"vocabulary", doc},
                       {"warnings", s.warnings}};
   return out.dump(2) + "\n";
+}
+
+std::string write_shared(const Shared& shared, const std::string& out) {
+  if (out.empty()) throw OptionError("--out: a file or folder is needed");
+  std::error_code ec;
+  const bool dir = fs::is_directory(out, ec) || out.ends_with('/');
+  if (dir) {
+    fs::create_directories(out, ec);
+    if (ec) throw InputError(out + ": cannot create the folder: " + ec.message());
+  }
+  const std::string path = dir ? (fs::path(out) / "vocabulary.json").string() : out;
+  detail::write_file_atomically(path, to_json(shared));
+  return path;
 }
 
 // ---- Several dances ----------------------------------------------------------------------------

@@ -689,13 +689,7 @@ int run_vocabulary(const VocabularyFlags& f) {
   std::vector<keypose::vocab::Dance> dances;
   for (const auto& dir : f.analyses) dances.push_back(keypose::vocab::read_analysis(dir));
   const keypose::vocab::Shared s = keypose::vocab::build_shared(dances, options);
-  if (!f.out.empty()) {
-    std::error_code ec;
-    const bool dir = fs::is_directory(f.out, ec) || f.out.ends_with('/');
-    if (dir) fs::create_directories(f.out, ec);
-    keypose::report::write_file(dir ? (fs::path(f.out) / "vocabulary.json").string() : f.out,
-                                keypose::vocab::to_json(s));
-  }
+  const std::string written = f.out.empty() ? std::string() : keypose::vocab::write_shared(s, f.out);
   const keypose::vocab::Result& v = s.vocabulary;
   std::printf("vocab    %s over %s of %s, %s in common (chosen by %s; silhouette %.2f)\n",
               count_of(v.classes.size(), "pose class", "pose classes").c_str(),
@@ -715,6 +709,7 @@ int run_vocabulary(const VocabularyFlags& f) {
   }
   for (const auto& w : s.warnings) std::printf("warning  %s\n", w.c_str());
   for (const auto& w : v.warnings) std::printf("warning  %s\n", w.c_str());
+  if (!written.empty()) std::printf("results  %s\n", written.c_str());
   return kExitOk;
 }
 

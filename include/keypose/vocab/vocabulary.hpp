@@ -200,5 +200,8 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options = {
 std::string to_json(const Result& result, const Input& input);
 /// The `keypose vocabulary` output (docs/output.md).
 std::string to_json(const Shared& shared);
+/// Writes to_json(shared) atomically to `out`: a file, or OUT/vocabulary.json when `out` is a
+/// folder or ends with '/' (created). Returns the path written; throws InputError naming it.
+std::string write_shared(const Shared& shared, const std::string& out);
 
 }  // namespace keypose::vocab
