@@ -111,6 +111,10 @@
         'and the clock between motion and song (docs/method.md, “Sync” and “Keypose evidence”).' },
     { id: 'gallery', tag: 'Fig. 1', title: 'The keyposes',
       blurb: 'Each keypose seen from the front with its heading removed, all at the same scale. Click one to show it in the player.' },
+    { id: 'vocabulary', tag: 'Beyond the paper', title: 'Pose vocabulary',
+      blurb: 'The keyposes clustered into recurring pose classes (average linkage on the RMS per-marker distance in the PCA’s pose space; docs/method.md §8). ' +
+        'Each class shows its exemplar (the medoid) in front of its members, drawn faint; the strip below colours every beat by the class of its keypose (blank: no keypose). ' +
+        'Bar positions count from the first beat the analysis counts, not from a downbeat.' },
     { id: 'latent', tag: 'Figs. 2–4', title: 'Low-dimensional representation',
       blurb: 'The first three latent coordinates z1, z2, z3. Drag to rotate, double-click to reset.' },
     { id: 'tables', tag: 'Table 1', title: 'Contribution ratios and reconstruction errors',
@@ -821,6 +825,109 @@
   }
 
   // ---------------------------------------------------------------------------------------------
+  // Pose vocabulary (beyond the paper): a class gallery and the beats coloured by class.
+
+  const CLASS_COLOURS = ['#2563eb', '#dc2626', '#16a34a', '#d97706', '#7c3aed', '#0891b2', '#db2777', '#65a30d',
+    '#ea580c', '#4f46e5', '#0d9488', '#be123c', '#a16207', '#9333ea', '#0284c7', '#15803d'];
+  function classColour(id) {
+    return CLASS_COLOURS[id % CLASS_COLOURS.length];
+  }
+
+  function drawVocabulary(host, data) {
+    const v = data.result && data.result.vocabulary;
+    const g = data.gallery;
+    const classes = (v && Array.isArray(v.classes)) ? v.classes : [];
+    if (!classes.length) {
+      note(host, 'No keyposes were found, so there is no pose vocabulary.', 'na');
+      host.appendChild(el('div', { class: 'vocab-classes', 'data-drawn': '0' }));
+      return null;
+    }
+    const K = g && Array.isArray(g.frames) ? g.frames.length : 0;
+    const poses = K ? decode(g.poses) : [];
+    const N = K ? Math.floor(poses.length / (K * 3)) : 0;
+    const bones = ((data.skeleton && data.skeleton.bones) || []).filter((b) => b[0] < N && b[1] < N);
+    let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
+    for (let i = 0; i < K * N; i++) {
+      const x = poses[i * 3], y = poses[i * 3 + 1];
+      if (!Number.isFinite(x) || !Number.isFinite(y)) continue;
+      xmin = Math.min(xmin, x); xmax = Math.max(xmax, x); ymin = Math.min(ymin, y); ymax = Math.max(ymax, y);
+    }
+    if (!(xmax >= xmin)) { xmin = -1; xmax = 1; ymin = -1; ymax = 1; }
+    const half = Math.max(xmax - xmin, 0.3) / 2;
+    const xc = (xmin + xmax) / 2;
+    const pad = 0.06 * Math.max(ymax - ymin, 2 * half);
+    const vb = [xc - half - pad, -ymax - pad, 2 * (half + pad), ymax - ymin + 2 * pad];
+    const figW = 96;
+    const figH = Math.round(figW * vb[3] / vb[2]);
+    const figurePath = (k) => {
+      let d = '';
+      const base = k * N * 3;
+      const ok = (p) => Number.isFinite(poses[base + p * 3]) && Number.isFinite(poses[base + p * 3 + 1]);
+      if (bones.length) {
+        for (const [i, j] of bones) {
+          if (!ok(i) || !ok(j)) continue;
+          d += 'M' + poses[base + i * 3].toFixed(3) + ' ' + (-poses[base + i * 3 + 1]).toFixed(3) +
+            'L' + poses[base + j * 3].toFixed(3) + ' ' + (-poses[base + j * 3 + 1]).toFixed(3);
+        }
+      } else {
+        const r = 0.02 * Math.max(vb[2], vb[3]);
+        for (let p = 0; p < N; p++) {
+          if (!ok(p)) continue;
+          d += 'M' + (poses[base + p * 3] - r).toFixed(3) + ' ' + (-poses[base + p * 3 + 1]).toFixed(3) + 'h' + (2 * r).toFixed(3);
+        }
+      }
+      return d;
+    };
+    const pattern = v.pattern || {};
+    host.appendChild(el('p', { class: 'facts', text: classes.length + ' pose class' + (classes.length === 1 ? '' : 'es') + ' over ' +
+      (v.sequence || []).length + ' keyposes (chosen by ' + (v.chosen_by || '?') + ', silhouette ' + fmt(v.silhouette, 2) + ')' }));
+    host.appendChild(el('p', { class: 'vocab-pattern', text: 'Pattern: ' + (pattern.text || 'none') }));
+    // The beats coloured by class.
+    const beats = String(v.beat_sequence || '');
+    const seqIds = [];
+    {
+      const byBeat = new Map();
+      (v.keypose_beats || []).forEach((b, k) => byBeat.set(b, (v.sequence || [])[k]));
+      for (let b = 0; b < beats.length; b++) seqIds.push(byBeat.has(b) ? byBeat.get(b) : -1);
+    }
+    const W = Math.max(1, seqIds.length);
+    let rects = '';
+    seqIds.forEach((c, b) => {
+      if (c < 0) return;
+      const label = (classes[c] && classes[c].label) || String(c);
+      rects += '<rect x="' + b + '" y="0" width="1" height="1" fill="' + classColour(c) + '"><title>beat ' + (b + 1) + ': ' + esc(label) + '</title></rect>';
+    });
+    const strip = el('div', { class: 'vocab-strip' });
+    strip.innerHTML = '<svg class="vocab-timeline" viewBox="0 0 ' + W + ' 1" preserveAspectRatio="none" width="100%" height="22" role="img" aria-label="Beats coloured by pose class" data-drawn="' +
+      seqIds.filter((c) => c >= 0).length + '"><rect x="0" y="0" width="' + W + '" height="1" fill="#f1f5f9"/>' + rects + '</svg>';
+    host.appendChild(strip);
+    if (beats.length <= 400 && classes.length <= 26) {
+      host.appendChild(el('p', { class: 'vocab-letters', text: beats }));
+    }
+    // The class gallery.
+    const html = [];
+    for (const c of classes) {
+      let faint = '';
+      for (const m of c.members || []) {
+        if (m !== c.medoid && m < K) faint += figurePath(m);
+      }
+      const bold = c.medoid < K ? figurePath(c.medoid) : '';
+      const bars = (c.bar_positions || []).map((n, i) => (i + 1) + ':' + n).join(' ');
+      html.push('<figure class="vocab-card" data-class="' + c.id + '" style="border-top-color:' + classColour(c.id) + '">' +
+        '<svg class="figure" viewBox="' + vb.map((x) => x.toFixed(3)).join(' ') + '" width="' + figW + '" height="' + figH + '" data-drawn="' + (bold ? 1 : 0) +
+        '" role="img" aria-label="Class ' + esc(c.label) + ': exemplar and ' + (c.members || []).length + ' members">' +
+        (faint ? '<path class="vocab-members" d="' + faint + '" stroke="' + classColour(c.id) + '"/>' : '') +
+        (bold ? '<path class="' + (bones.length ? 'bones' : 'points') + ' vocab-medoid" d="' + bold + '"/>' : '') + '</svg>' +
+        '<figcaption><span class="vocab-label" style="color:' + classColour(c.id) + '">' + esc(c.label) + '</span> ×' + (c.members || []).length +
+        '<br>spread ' + fmt(1000 * c.spread_m, 0) + ' mm<br><span class="vocab-bars" title="members per beat of the bar">bar ' + esc(bars) + '</span></figcaption></figure>');
+    }
+    const grid = el('div', { class: 'vocab-classes', 'data-drawn': String(classes.length) });
+    grid.innerHTML = html.join('');
+    host.appendChild(grid);
+    return null;
+  }
+
+  // ---------------------------------------------------------------------------------------------
   // Fig. 1: the keypose gallery.
 
   function drawGallery(host, data, hooks) {
@@ -1408,6 +1515,7 @@
     timeline = await run('timeline', drawTimeline);
     await run('sync', drawSync);
     gallery = await run('gallery', drawGallery);
+    await run('vocabulary', drawVocabulary);
     await run('latent', drawLatent);
     await run('tables', drawTables);
     const player = await run('player', drawPlayer);

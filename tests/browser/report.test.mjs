@@ -130,6 +130,7 @@ before(async () => {
         pca: d.result.pca,
         source: d.result.input?.motion?.source ?? '',
         frames: d.result.frames,
+        vocabulary: d.result.vocabulary ? { classes: d.result.vocabulary.classes.length, sequence: d.result.vocabulary.sequence } : null,
       },
       timeline: { keyposes: d.timeline.keyposes, frames: d.timeline.frames, rate_hz: d.timeline.rate_hz },
       gallery: { frames: d.gallery.frames },
@@ -292,6 +293,27 @@ test('#gallery: one drawn figure per keypose', async () => {
   const empty = figures.map((d, i) => [d, i]).filter(([d]) => !(d > 0)).map(([, i]) => i);
   assert.deepEqual(empty, [], 'gallery figures with data-drawn missing or 0 (indices)');
   await page.locator('#gallery').screenshot({ path: shot('gallery.png') });
+});
+
+test('#vocabulary: one drawn card per pose class and the beats coloured by class', async () => {
+  const v = facts.result.vocabulary;
+  assert.ok(v, 'result.vocabulary missing');
+  const k = facts.result.keyposes.length;
+  assert.equal(v.sequence.length, k, 'vocabulary.sequence vs result.keyposes');
+  const cards = await page.evaluate(() => [...document.querySelectorAll('#vocabulary .vocab-card svg')].map((f) => Number(f.getAttribute('data-drawn'))));
+  assert.equal(cards.length, v.classes, '#vocabulary cards vs vocabulary.classes');
+  assert.deepEqual(cards.filter((d) => !(d > 0)), [], 'class cards without their exemplar drawn');
+  const strip = await page.evaluate(() => {
+    const s = document.querySelector('#vocabulary .vocab-timeline');
+    return s ? { drawn: Number(s.getAttribute('data-drawn')), rects: s.querySelectorAll('rect').length } : null;
+  });
+  assert.ok(strip, 'no class timeline');
+  // Every keypose on its own beat: one coloured beat per keypose (plus the background).
+  assert.equal(strip.drawn, k, 'coloured beats vs keyposes');
+  assert.equal(strip.rects, k + 1);
+  const pattern = await page.locator('#vocabulary .vocab-pattern').textContent();
+  assert.ok(pattern.startsWith('Pattern: '), pattern);
+  await page.locator('#vocabulary').screenshot({ path: shot('vocabulary.png') });
 });
 
 test('#latent: three canvases drawn, with ink', async (t) => {
