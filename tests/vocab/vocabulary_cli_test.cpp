@@ -117,6 +117,20 @@ TEST_F(VocabCli, SharedVocabularyOfTwoAnalyses) {
   EXPECT_THAT(r.out, HasSubstr("8 pose classes over"));
 }
 
+TEST_F(VocabCli, BatchWritesTheSharedVocabularyOfItsItems) {
+  TempDir tmp;
+  const std::string input = (demo() / "input").string();
+  test::write_text(tmp / "items.csv", "name,motion,audio\na," + input + "," + input + "/audio.wav\nb," + input + "," +
+                                          input + "/audio.wav\n");
+  const auto r = run_cli("batch " + q(tmp / "items.csv") + " --out " + q(tmp / "runs") +
+                         " --jobs 1 --report none --quiet --vocabulary");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("8 pose classes over"));
+  const json j = read_json(tmp / "runs" / "vocabulary.json");
+  ASSERT_EQ(j.at("dances").size(), 2u);
+  EXPECT_EQ(j["dances"][0]["missed"].size(), 0u);
+}
+
 // A copy of the demo's analysis with its markers renamed: the first `renamed` names get a prefix.
 fs::path renamed_copy(const fs::path& from, const fs::path& to, std::size_t renamed) {
   json j = read_json(from / "result.json");

@@ -959,6 +959,7 @@ struct BatchFlags {
   std::string manifest_out;
   std::size_t item = 0;  // 1-based; 0 = every item
   std::vector<std::string> merge;
+  bool vocabulary = false;
   AnalyzeFlags analyze;
 
   void add_to(CLI::App& cmd) {
@@ -975,6 +976,9 @@ struct BatchFlags {
     cmd.add_flag("--list,--dry-run", list,
                  "Print the items (name, state, motion, song) and what a run would do; run nothing");
     cmd.add_flag("--no-recursive", no_recursive, "Discovery: do not descend into sub-folders of INPUT");
+    cmd.add_flag("--vocabulary", vocabulary,
+                 "Also one pose vocabulary shared by the items analysed (as `keypose vocabulary` over "
+                 "OUT/<name>/ of each): OUT/vocabulary.json");
     cmd.add_option("--manifest-out", manifest_out,
                    "Write the items as a manifest (one item per line, for GNU parallel or a Slurm array with "
                    "--item) and run nothing");
@@ -1014,6 +1018,28 @@ void print_batch_end(const std::vector<keypose::batch::ItemRecord>& records, con
   } else {
     std::printf("results  %s (gather: keypose batch --merge %s --out %s)\n", dir.string().c_str(),
                 dir.string().c_str(), dir.string().c_str());
+  }
+}
+
+// `batch --vocabulary`: the shared vocabulary of the items that were analysed; a vocabulary that
+// cannot be built (no keyposes anywhere, no common markers) is said, not an error of the batch.
+void batch_vocabulary(const std::vector<keypose::batch::ItemRecord>& records, const BatchFlags& f) {
+  std::vector<keypose::vocab::Dance> dances;
+  for (const auto& r : records) {
+    if (r.status == "ok") dances.push_back(keypose::vocab::read_analysis((fs::path(f.out) / r.name).string()));
+  }
+  try {
+    keypose::vocab::Options options;
+    options.classes = f.analyze.s.classes;
+    const keypose::vocab::Shared s = keypose::vocab::build_shared(dances, options);
+    const std::string path = keypose::vocab::write_shared(s, (fs::path(f.out) / "vocabulary.json").string());
+    std::printf("vocab    %s over %s of %s: %s\n", count_of(s.vocabulary.classes.size(), "pose class", "pose classes").c_str(),
+                count_of(s.vocabulary.sequence.size(), "keypose").c_str(), count_of(dances.size(), "dance").c_str(),
+                path.c_str());
+  } catch (const keypose::InputError& e) {
+    std::fprintf(stderr, "keypose batch: no shared vocabulary: %s\n", e.what());
+  } catch (const keypose::OptionError& e) {
+    std::fprintf(stderr, "keypose batch: no shared vocabulary: %s\n", e.what());
   }
 }
 
@@ -1082,6 +1108,7 @@ int run_batch(const BatchFlags& f) {
   const bool whole = f.item == 0;
   if (whole) kb::write_summary(records, f.out);
   print_batch_end(records, f.out, whole);
+  if (f.vocabulary && whole) batch_vocabulary(records, f);
   return std::all_of(records.begin(), records.end(), [](const kb::ItemRecord& r) { return r.status == "ok"; })
              ? kExitOk
              : kExitInput;
