@@ -24,21 +24,24 @@ using nlohmann::ordered_json;
 
 void Options::validate() const {
   if (!(same_pose_m > 0.0 && same_pose_m <= 1.0)) {
-    throw OptionError("vocabulary same_pose_m: must be in (0, 1] m, got " + std::to_string(same_pose_m));
+    throw OptionError("vocabulary same_pose_m: must be in (0, 1] m, got " +
+                      std::to_string(same_pose_m));
   }
   if (max_classes < 1 || max_classes > 1000) {
-    throw OptionError("vocabulary max_classes: must be in [1, 1000], got " + std::to_string(max_classes));
+    throw OptionError("vocabulary max_classes: must be in [1, 1000], got " +
+                      std::to_string(max_classes));
   }
   if (!(pattern_share > 0.5 && pattern_share <= 1.0)) {
-    throw OptionError("vocabulary pattern_share: must be in (0.5, 1], got " + std::to_string(pattern_share));
+    throw OptionError("vocabulary pattern_share: must be in (0.5, 1], got " +
+                      std::to_string(pattern_share));
   }
 }
 
 void Options::validate(std::size_t keyposes) const {
   validate();
   if (classes > keyposes) {
-    throw OptionError("--classes: must be 0 (chosen from the data) or at most the " + std::to_string(keyposes) +
-                      " keyposes, got " + std::to_string(classes));
+    throw OptionError("--classes: must be 0 (chosen from the data) or at most the " +
+                      std::to_string(keyposes) + " keyposes, got " + std::to_string(classes));
   }
 }
 
@@ -51,11 +54,13 @@ std::vector<double> distances(std::span<const double> poses_m, std::size_t marke
   if (markers == 0) throw InputError("vocabulary: poses of 0 markers");
   const std::size_t dims = markers * 3;
   if (poses_m.size() % dims != 0) {
-    throw InputError("vocabulary: " + std::to_string(poses_m.size()) + " pose values are not a whole number of poses of " +
-                     std::to_string(markers) + " markers × 3");
+    throw InputError("vocabulary: " + std::to_string(poses_m.size()) +
+                     " pose values are not a whole number of poses of " + std::to_string(markers) +
+                     " markers × 3");
   }
   for (double v : poses_m) {
-    if (!std::isfinite(v)) throw InputError("vocabulary: a keypose pose has a missing (not finite) coordinate");
+    if (!std::isfinite(v))
+      throw InputError("vocabulary: a keypose pose has a missing (not finite) coordinate");
   }
   const std::size_t n = poses_m.size() / dims;
   std::vector<double> d(n * n, 0.0);
@@ -75,8 +80,8 @@ std::vector<double> distances(std::span<const double> poses_m, std::size_t marke
 
 Dendrogram average_linkage(std::span<const double> dist, std::size_t n) {
   if (dist.size() != n * n) {
-    throw InputError("vocabulary: a distance matrix of " + std::to_string(dist.size()) + " values for " +
-                     std::to_string(n) + " items (expected n²)");
+    throw InputError("vocabulary: a distance matrix of " + std::to_string(dist.size()) +
+                     " values for " + std::to_string(n) + " items (expected n²)");
   }
   Dendrogram out;
   out.n = n;
@@ -154,7 +159,8 @@ std::vector<std::size_t> Dendrogram::cut(std::size_t k) const {
 
 double silhouette(std::span<const double> dist, const std::vector<std::size_t>& labels) {
   const std::size_t n = labels.size();
-  if (dist.size() != n * n) throw InputError("silhouette: distance matrix and labels disagree in size");
+  if (dist.size() != n * n)
+    throw InputError("silhouette: distance matrix and labels disagree in size");
   const std::size_t k = n == 0 ? 0 : *std::max_element(labels.begin(), labels.end()) + 1;
   if (k < 2 || k >= n) return 0.0;
   std::vector<std::size_t> count(k, 0);
@@ -205,7 +211,9 @@ double adjusted_rand_index(const std::vector<std::size_t>& a, const std::vector<
 // ---- Pattern -----------------------------------------------------------------------------------
 
 namespace {
-std::string label_or_dot(int id) { return id < 0 ? std::string(".") : class_label(static_cast<std::size_t>(id)); }
+std::string label_or_dot(int id) {
+  return id < 0 ? std::string(".") : class_label(static_cast<std::size_t>(id));
+}
 
 // "A–H" when the cycle's classes are consecutive ids in order, else "A, C, D".
 std::string labels_text(const std::vector<int>& cycle) {
@@ -215,7 +223,8 @@ std::string labels_text(const std::vector<int>& cycle) {
   }
   if (ids.empty()) return "";
   bool consecutive = ids.size() >= 3;
-  for (std::size_t i = 1; i < ids.size(); ++i) consecutive = consecutive && ids[i] == ids[i - 1] + 1;
+  for (std::size_t i = 1; i < ids.size(); ++i)
+    consecutive = consecutive && ids[i] == ids[i - 1] + 1;
   if (consecutive) return label_or_dot(ids.front()) + "–" + label_or_dot(ids.back());
   std::string s;
   for (std::size_t i = 0; i < ids.size(); ++i) s += (i ? ", " : "") + label_or_dot(ids[i]);
@@ -265,7 +274,8 @@ Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Opt
       best.repeats = (span + p - 1) / p;
       for (std::size_t i = first; i < last; ++i) {
         const int e = cycle[(i - first) % p];
-        if (seq[i] != e) best.exceptions.push_back({(i - first) % p, (i - first) / p + 1, i, e, seq[i]});
+        if (seq[i] != e)
+          best.exceptions.push_back({(i - first) % p, (i - first) / p + 1, i, e, seq[i]});
       }
       break;
     }
@@ -276,8 +286,10 @@ Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Opt
       best.text = "no repeating pattern (too few beats with a keypose to see one repeat " +
                   std::to_string(kMinRepeats) + " times)";
     } else {
-      std::snprintf(buf, sizeof buf, "no repeating pattern (the best period, %zu beats, explains %.0f %% of the beats)",
-                    best_period, 100.0 * best_share);
+      std::snprintf(
+          buf, sizeof buf,
+          "no repeating pattern (the best period, %zu beats, explains %.0f %% of the beats)",
+          best_period, 100.0 * best_share);
       best.text = buf;
     }
     return best;
@@ -286,9 +298,9 @@ Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Opt
   for (int c : best.cycle) {
     if (c >= 0) distinct.insert(c);
   }
-  std::snprintf(buf, sizeof buf, "%zu pose%s %s on a %zu-beat cycle, repeated %zu times (%.0f %%)", distinct.size(),
-                distinct.size() == 1 ? "" : "s", labels_text(best.cycle).c_str(), best.period_beats, best.repeats,
-                100.0 * best.share);
+  std::snprintf(buf, sizeof buf, "%zu pose%s %s on a %zu-beat cycle, repeated %zu times (%.0f %%)",
+                distinct.size(), distinct.size() == 1 ? "" : "s", labels_text(best.cycle).c_str(),
+                best.period_beats, best.repeats, 100.0 * best.share);
   best.text = buf;
   constexpr std::size_t kExceptionsInText = 4;
   for (std::size_t i = 0; i < best.exceptions.size() && i < kExceptionsInText; ++i) {
@@ -300,7 +312,8 @@ Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Opt
     } else if (e.expected >= 0) {
       best.text += label_or_dot(e.expected) + " missing" + at;
     } else {
-      best.text += label_or_dot(e.found) + " added" + at + " (beat " + std::to_string(e.position + 1) + " of the cycle)";
+      best.text += label_or_dot(e.found) + " added" + at + " (beat " +
+                   std::to_string(e.position + 1) + " of the cycle)";
     }
   }
   if (best.exceptions.size() > kExceptionsInText) {
@@ -314,15 +327,18 @@ Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Opt
 namespace {
 void check_input(const Input& in) {
   const std::size_t n = in.keyposes();
-  if (in.beat_index.size() != n || in.offset_ms.size() != n || in.poses_m.size() != n * in.markers * 3) {
-    throw InputError("vocabulary: " + std::to_string(n) + " keyposes but " + std::to_string(in.beat_index.size()) +
-                     " beat indices, " + std::to_string(in.offset_ms.size()) + " offsets and " +
+  if (in.beat_index.size() != n || in.offset_ms.size() != n ||
+      in.poses_m.size() != n * in.markers * 3) {
+    throw InputError("vocabulary: " + std::to_string(n) + " keyposes but " +
+                     std::to_string(in.beat_index.size()) + " beat indices, " +
+                     std::to_string(in.offset_ms.size()) + " offsets and " +
                      std::to_string(in.poses_m.size()) + " pose values (expected keyposes × " +
                      std::to_string(in.markers) + " markers × 3)");
   }
   for (std::size_t b : in.beat_index) {
     if (b >= in.beats) {
-      throw InputError("vocabulary: a keypose on beat " + std::to_string(b) + " of " + std::to_string(in.beats) + " beats");
+      throw InputError("vocabulary: a keypose on beat " + std::to_string(b) + " of " +
+                       std::to_string(in.beats) + " beats");
     }
   }
   if (in.beats_per_bar < 1) throw InputError("vocabulary: beats_per_bar must be at least 1");
@@ -349,8 +365,9 @@ Result build(const Input& in, const Options& options) {
     dist = distances(in.poses_m, in.markers);
     const Dendrogram tree = average_linkage(dist, n);
     for (const auto& m : tree.merges) r.merge_heights_m.push_back(m.height_m);
-    const auto within = static_cast<std::size_t>(std::count_if(
-        tree.merges.begin(), tree.merges.end(), [&](const auto& m) { return m.height_m <= options.same_pose_m; }));
+    const auto within = static_cast<std::size_t>(
+        std::count_if(tree.merges.begin(), tree.merges.end(),
+                      [&](const auto& m) { return m.height_m <= options.same_pose_m; }));
     r.min_classes = n - within;
     std::size_t k = 0;
     if (n == 1) {
@@ -358,7 +375,8 @@ Result build(const Input& in, const Options& options) {
       r.chosen_by = "single keypose";
       r.warnings.push_back("one keypose: a vocabulary of one class, no pattern");
       if (options.classes > 1) {
-        r.warnings.push_back("--classes " + std::to_string(options.classes) + " ignored: only one keypose");
+        r.warnings.push_back("--classes " + std::to_string(options.classes) +
+                             " ignored: only one keypose");
       }
     } else if (options.classes != 0) {
       k = options.classes;
@@ -380,11 +398,12 @@ Result build(const Input& in, const Options& options) {
       } else if (lower > upper) {
         lower = 2;
         r.chosen_by = "silhouette beyond the same-pose bound";
-        r.warnings.push_back("the keyposes are more varied than " + std::to_string(upper) + " classes within " +
-                             std::to_string(static_cast<int>(std::lround(options.same_pose_m * 1000))) +
-                             " mm can hold (" + std::to_string(r.min_classes) +
-                             " would be needed): the classes are chosen by silhouette alone and hold poses "
-                             "further apart (see their spreads)");
+        r.warnings.push_back(
+            "the keyposes are more varied than " + std::to_string(upper) + " classes within " +
+            std::to_string(static_cast<int>(std::lround(options.same_pose_m * 1000))) +
+            " mm can hold (" + std::to_string(r.min_classes) +
+            " would be needed): the classes are chosen by silhouette alone and hold poses "
+            "further apart (see their spreads)");
       }
       double best = -2.0;
       for (std::size_t c = lower; c <= upper; ++c) {
@@ -434,13 +453,16 @@ Result build(const Input& in, const Options& options) {
         ++with_offset;
       }
     }
-    pc.spread_m = pc.members.size() > 1 ? std::sqrt(s2 / static_cast<double>(pc.members.size() - 1)) : 0.0;
+    pc.spread_m =
+        pc.members.size() > 1 ? std::sqrt(s2 / static_cast<double>(pc.members.size() - 1)) : 0.0;
     pc.mean_offset_ms = with_offset > 0 ? offsets / static_cast<double>(with_offset)
                                         : std::numeric_limits<double>::quiet_NaN();
   }
   r.beat_sequence.assign(in.beats, -1);
-  for (std::size_t i = 0; i < n; ++i) r.beat_sequence[in.beat_index[i]] = static_cast<int>(labels[i]);
-  for (int c : r.beat_sequence) r.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
+  for (std::size_t i = 0; i < n; ++i)
+    r.beat_sequence[in.beat_index[i]] = static_cast<int>(labels[i]);
+  for (int c : r.beat_sequence)
+    r.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
   if (n >= 2) {
     r.pattern = find_pattern(r.beat_sequence, k, options);
   } else {
@@ -450,8 +472,9 @@ Result build(const Input& in, const Options& options) {
 }
 
 Input input_from(const motion::Clip& clip, const keypose::Result& keyposes,
-                 const std::vector<pause::Candidate>& candidates, const std::vector<double>& beats_motion_s,
-                 int beats_per_bar, reduce::PoseSpace space) {
+                 const std::vector<pause::Candidate>& candidates,
+                 const std::vector<double>& beats_motion_s, int beats_per_bar,
+                 reduce::PoseSpace space) {
   Input in;
   in.markers = clip.markers();
   in.beats = beats_motion_s.size();
@@ -464,7 +487,8 @@ Input input_from(const motion::Clip& clip, const keypose::Result& keyposes,
     in.poses_m.insert(in.poses_m.end(), row.begin(), row.end());
     const auto it = std::lower_bound(beats_motion_s.begin(), beats_motion_s.end(), k.beat_s);
     std::size_t b = static_cast<std::size_t>(it - beats_motion_s.begin());
-    if (b == beats_motion_s.size() || (b > 0 && k.beat_s - beats_motion_s[b - 1] < *it - k.beat_s)) --b;
+    if (b == beats_motion_s.size() || (b > 0 && k.beat_s - beats_motion_s[b - 1] < *it - k.beat_s))
+      --b;
     in.beat_index.push_back(beats_motion_s.empty() ? 0 : b);
     double offset = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t c : k.candidates) {
@@ -492,10 +516,12 @@ ordered_json pattern_json(const Pattern& p) {
                   {"found", e.found < 0 ? ordered_json(nullptr) : ordered_json(e.found)}});
   }
   std::string cycle;
-  for (int c : p.cycle) cycle += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
-  return {{"found", p.found},         {"period_beats", p.period_beats}, {"repeats", p.repeats},
-          {"share", num(p.share)},    {"first_beat", p.first_beat},     {"cycle", cycle},
-          {"exceptions", ex},         {"text", p.text}};
+  for (int c : p.cycle)
+    cycle += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
+  return {{"found", p.found},           {"period_beats", p.period_beats},
+          {"repeats", p.repeats},       {"share", num(p.share)},
+          {"first_beat", p.first_beat}, {"cycle", cycle},
+          {"exceptions", ex},           {"text", p.text}};
 }
 
 ordered_json result_json(const Result& r, const Input& in, bool with_poses) {
@@ -529,8 +555,9 @@ ordered_json result_json(const Result& r, const Input& in, bool with_poses) {
     ordered_json poses = ordered_json::array();
     const std::size_t dims = in.markers * 3;
     for (std::size_t i = 0; i < in.keyposes(); ++i) {
-      poses.push_back(std::vector<double>(in.poses_m.begin() + static_cast<std::ptrdiff_t>(i * dims),
-                                          in.poses_m.begin() + static_cast<std::ptrdiff_t>((i + 1) * dims)));
+      poses.push_back(
+          std::vector<double>(in.poses_m.begin() + static_cast<std::ptrdiff_t>(i * dims),
+                              in.poses_m.begin() + static_cast<std::ptrdiff_t>((i + 1) * dims)));
     }
     doc["beats"] = in.beats;
     doc["keypose_beats"] = in.beat_index;
@@ -541,7 +568,9 @@ ordered_json result_json(const Result& r, const Input& in, bool with_poses) {
 }
 }  // namespace
 
-std::string to_json(const Result& result, const Input& input) { return result_json(result, input, true).dump(); }
+std::string to_json(const Result& result, const Input& input) {
+  return result_json(result, input, true).dump();
+}
 
 std::string to_json(const Shared& s) {
   Input none;
@@ -552,7 +581,8 @@ std::string to_json(const Shared& s) {
   ordered_json members_by_dance = ordered_json::array();
   for (const auto& c : s.vocabulary.classes) {
     ordered_json m = ordered_json::array();
-    for (std::size_t i : c.members) m.push_back({{"dance", s.dance_of[i]}, {"keypose", s.index_in_dance[i]}});
+    for (std::size_t i : c.members)
+      m.push_back({{"dance", s.dance_of[i]}, {"keypose", s.index_in_dance[i]}});
     members_by_dance.push_back(m);
   }
   for (std::size_t c = 0; c < doc["classes"].size(); ++c) {
@@ -597,10 +627,13 @@ std::string write_shared(const Shared& shared, const std::string& out) {
 
 Dance read_analysis(const std::string& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(dir + ": not a folder (give the output folder of `keypose analyze`)");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(dir + ": not a folder (give the output folder of `keypose analyze`)");
   const fs::path path = fs::path(dir) / "result.json";
   std::ifstream f(path);
-  if (!f) throw InputError(dir + ": not an analysis: no result.json (give the output folder of `keypose analyze`)");
+  if (!f)
+    throw InputError(
+        dir + ": not an analysis: no result.json (give the output folder of `keypose analyze`)");
   json doc;
   try {
     doc = json::parse(f);
@@ -612,7 +645,8 @@ Dance read_analysis(const std::string& dir) {
   };
   need(doc.is_object() && doc.contains("keyposes") && doc.contains("input"),
        "not a keypose analysis (no \"keyposes\" or \"input\")");
-  need(doc.contains("vocabulary") && doc["vocabulary"].is_object() && doc["vocabulary"].contains("keypose_poses_m"),
+  need(doc.contains("vocabulary") && doc["vocabulary"].is_object() &&
+           doc["vocabulary"].contains("keypose_poses_m"),
        "has no vocabulary.keypose_poses_m (written by an older keypose: analyse the dance again)");
   try {
     Dance d;
@@ -625,12 +659,15 @@ Dance read_analysis(const std::string& dir) {
     d.input.beats_per_bar = v.at("beats_per_bar").get<int>();
     d.input.beat_index = v.at("keypose_beats").get<std::vector<std::size_t>>();
     for (const auto& o : v.at("keypose_offsets_ms")) {
-      d.input.offset_ms.push_back(o.is_null() ? std::numeric_limits<double>::quiet_NaN() : o.get<double>());
+      d.input.offset_ms.push_back(o.is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                              : o.get<double>());
     }
-    for (const auto& k : doc.at("keyposes")) d.input.frames.push_back(k.at("frame").get<std::size_t>());
+    for (const auto& k : doc.at("keyposes"))
+      d.input.frames.push_back(k.at("frame").get<std::size_t>());
     for (const auto& p : v.at("keypose_poses_m")) {
-      need(p.size() == d.input.markers * 3, "vocabulary.keypose_poses_m: a pose of " + std::to_string(p.size()) +
-                                                " values for " + std::to_string(d.input.markers) + " markers");
+      need(p.size() == d.input.markers * 3, "vocabulary.keypose_poses_m: a pose of " +
+                                                std::to_string(p.size()) + " values for " +
+                                                std::to_string(d.input.markers) + " markers");
       for (const auto& x : p) d.input.poses_m.push_back(x.get<double>());
     }
     check_input(d.input);
@@ -648,14 +685,15 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
   Shared s;
   for (const Dance& d : dances) {
     if (d.pose_space != dances.front().pose_space) {
-      throw InputError("vocabulary: " + d.name + " was analysed in the " + d.pose_space + " pose space and " +
-                       dances.front().name + " in the " + dances.front().pose_space +
-                       " one: analyse them with the same --pose");
+      throw InputError("vocabulary: " + d.name + " was analysed in the " + d.pose_space +
+                       " pose space and " + dances.front().name + " in the " +
+                       dances.front().pose_space + " one: analyse them with the same --pose");
     }
   }
   if (dances.front().pose_space == "world") {
-    s.warnings.push_back("world pose space: the dancers' poses include where they stand on the floor, so the "
-                         "shared classes mix pose and place (analyse with --pose heading)");
+    s.warnings.push_back(
+        "world pose space: the dancers' poses include where they stand on the floor, so the "
+        "shared classes mix pose and place (analyse with --pose heading)");
   }
   // Markers in every dance, in the first dance's order.
   for (const auto& name : dances.front().names) {
@@ -665,8 +703,9 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     if (everywhere) s.markers.push_back(name);
   }
   if (s.markers.size() < 2) {
-    throw InputError("vocabulary: the dances share " + std::to_string(s.markers.size()) +
-                     " marker name(s); at least 2 are needed to compare poses (different skeletons?)");
+    throw InputError(
+        "vocabulary: the dances share " + std::to_string(s.markers.size()) +
+        " marker name(s); at least 2 are needed to compare poses (different skeletons?)");
   }
   const std::size_t m = s.markers.size();
   Input pooled;
@@ -682,14 +721,17 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     h.keyposes = d.input.keyposes();
     std::vector<std::size_t> index;
     for (const auto& name : s.markers) {
-      index.push_back(static_cast<std::size_t>(std::find(d.names.begin(), d.names.end(), name) - d.names.begin()));
+      index.push_back(static_cast<std::size_t>(std::find(d.names.begin(), d.names.end(), name) -
+                                               d.names.begin()));
     }
     for (const auto& name : d.names) {
-      if (std::find(s.markers.begin(), s.markers.end(), name) == s.markers.end()) h.dropped.push_back(name);
+      if (std::find(s.markers.begin(), s.markers.end(), name) == s.markers.end())
+        h.dropped.push_back(name);
     }
     if (!h.dropped.empty()) {
       std::string list;
-      for (std::size_t i = 0; i < h.dropped.size() && i < 8; ++i) list += (i ? ", " : "") + h.dropped[i];
+      for (std::size_t i = 0; i < h.dropped.size() && i < 8; ++i)
+        list += (i ? ", " : "") + h.dropped[i];
       if (h.dropped.size() > 8) list += ", …";
       s.warnings.push_back(d.name + ": " + std::to_string(h.dropped.size()) +
                            " marker(s) not in every dance dropped: " + list);
@@ -715,21 +757,24 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
         double sum = 0.0, sum2 = 0.0;
         for (std::size_t k = 0; k < kp; ++k) {
           const double* p = poses[di].data() + k * m * 3;
-          const double len = std::hypot(p[a * 3] - p[b * 3], p[a * 3 + 1] - p[b * 3 + 1], p[a * 3 + 2] - p[b * 3 + 2]);
+          const double len = std::hypot(p[a * 3] - p[b * 3], p[a * 3 + 1] - p[b * 3 + 1],
+                                        p[a * 3 + 2] - p[b * 3 + 2]);
           sum += len;
           sum2 += len * len;
         }
         const double mean = sum / static_cast<double>(kp);
         const double var = std::max(0.0, sum2 / static_cast<double>(kp) - mean * mean);
         pair_mean[di][q] = mean;
-        const double cv = mean > 0.0 ? std::sqrt(var) / mean : std::numeric_limits<double>::infinity();
+        const double cv =
+            mean > 0.0 ? std::sqrt(var) / mean : std::numeric_limits<double>::infinity();
         worst_cv[q] = std::max(worst_cv[q], cv);
       }
     }
   }
   std::vector<std::size_t> order(pairs);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return worst_cv[x] < worst_cv[y]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return worst_cv[x] < worst_cv[y]; });
   const std::size_t bones = std::max<std::size_t>(1, pairs / 5);
   double mean_scale = 0.0;
   std::size_t sized = 0;
@@ -758,7 +803,8 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     }
     beat_base += d.input.beats;
     if (d.input.keyposes() < 2) {
-      s.warnings.push_back(d.name + ": " + std::to_string(d.input.keyposes()) + " keypose(s): it adds little to the vocabulary");
+      s.warnings.push_back(d.name + ": " + std::to_string(d.input.keyposes()) +
+                           " keypose(s): it adds little to the vocabulary");
     }
   }
   pooled.beats = std::max<std::size_t>(beat_base, 1);
@@ -771,7 +817,8 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
   s.vocabulary.beat_sequence.clear();
   s.vocabulary.beat_string.clear();
   const std::size_t k = s.vocabulary.classes.size();
-  for (std::size_t i = 0; i < pooled.keyposes(); ++i) s.dances[s.dance_of[i]].sequence.push_back(s.vocabulary.sequence[i]);
+  for (std::size_t i = 0; i < pooled.keyposes(); ++i)
+    s.dances[s.dance_of[i]].sequence.push_back(s.vocabulary.sequence[i]);
   for (std::size_t di = 0; di < dances.size(); ++di) {
     DanceHits& h = s.dances[di];
     std::vector<bool> seen(k, false);
@@ -781,7 +828,8 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     for (std::size_t j = 0; j < h.sequence.size(); ++j) {
       beats[dances[di].input.beat_index[j]] = static_cast<int>(h.sequence[j]);
     }
-    for (int c : beats) h.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
+    for (int c : beats)
+      h.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
     if (h.sequence.size() >= 2) {
       h.pattern = find_pattern(beats, k, options);
     } else {

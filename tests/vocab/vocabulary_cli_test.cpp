@@ -14,10 +14,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using ::testing::HasSubstr;
 using test::q;
 using test::run_cli;
 using test::TempDir;
+using ::testing::HasSubstr;
 
 // The bar for the demo: the true classes recovered with an adjusted Rand index ≥ 0.9.
 constexpr double kDemoMinAri = 0.9;
@@ -75,7 +75,8 @@ TEST_F(VocabCli, DemoRecoversTheTrueClassesAndTheirCycle) {
   // Each class: the names the compare side reads, members that partition the keyposes.
   std::vector<int> seen(sequence.size(), 0);
   for (const auto& c : v.at("classes")) {
-    for (const char* k : {"id", "label", "medoid_frame", "members", "spread_m"}) EXPECT_TRUE(c.contains(k)) << k;
+    for (const char* k : {"id", "label", "medoid_frame", "members", "spread_m"})
+      EXPECT_TRUE(c.contains(k)) << k;
     for (const auto& m : c.at("members")) {
       ++seen.at(m.get<std::size_t>());
       EXPECT_EQ(sequence[m.get<std::size_t>()], c.at("id").get<std::size_t>());
@@ -94,12 +95,14 @@ TEST_F(VocabCli, DemoRecoversTheTrueClassesAndTheirCycle) {
 
 TEST_F(VocabCli, ClassesOptionAndItsRange) {
   TempDir tmp;
-  const auto r = run_cli("analyze " + q(demo() / "input") + " --out " + q(tmp / "k3") + " --report none --classes 3");
+  const auto r = run_cli("analyze " + q(demo() / "input") + " --out " + q(tmp / "k3") +
+                         " --report none --classes 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json v = read_json(tmp / "k3" / "result.json").at("vocabulary");
   EXPECT_EQ(v.at("classes").size(), 3u);
   EXPECT_EQ(v.at("chosen_by"), "option");
-  const auto bad = run_cli("analyze " + q(demo() / "input") + " --out " + q(tmp / "bad") + " --report none --classes 1000");
+  const auto bad = run_cli("analyze " + q(demo() / "input") + " --out " + q(tmp / "bad") +
+                           " --report none --classes 1000");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_THAT(bad.err, HasSubstr("--classes"));
   EXPECT_FALSE(fs::exists(tmp / "bad" / "result.json"));
@@ -108,7 +111,8 @@ TEST_F(VocabCli, ClassesOptionAndItsRange) {
 
 TEST_F(VocabCli, SharedVocabularyOfTwoAnalyses) {
   TempDir tmp;
-  const auto r = run_cli("vocabulary " + q(demo()) + " " + q(demo()) + " --out " + q(tmp / "v") + "/");
+  const auto r =
+      run_cli("vocabulary " + q(demo()) + " " + q(demo()) + " --out " + q(tmp / "v") + "/");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = read_json(tmp / "v" / "vocabulary.json");
   ASSERT_EQ(j.at("dances").size(), 2u);
@@ -120,8 +124,8 @@ TEST_F(VocabCli, SharedVocabularyOfTwoAnalyses) {
 TEST_F(VocabCli, BatchWritesTheSharedVocabularyOfItsItems) {
   TempDir tmp;
   const std::string input = (demo() / "input").string();
-  test::write_text(tmp / "items.csv", "name,motion,audio\na," + input + "," + input + "/audio.wav\nb," + input + "," +
-                                          input + "/audio.wav\n");
+  test::write_text(tmp / "items.csv", "name,motion,audio\na," + input + "," + input +
+                                          "/audio.wav\nb," + input + "," + input + "/audio.wav\n");
   const auto r = run_cli("batch " + q(tmp / "items.csv") + " --out " + q(tmp / "runs") +
                          " --jobs 1 --report none --quiet --vocabulary");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -135,7 +139,8 @@ TEST_F(VocabCli, BatchWritesTheSharedVocabularyOfItsItems) {
 fs::path renamed_copy(const fs::path& from, const fs::path& to, std::size_t renamed) {
   json j = read_json(from / "result.json");
   auto& names = j["input"]["motion"]["names"];
-  for (std::size_t i = 0; i < renamed && i < names.size(); ++i) names[i] = "other_" + names[i].get<std::string>();
+  for (std::size_t i = 0; i < renamed && i < names.size(); ++i)
+    names[i] = "other_" + names[i].get<std::string>();
   fs::create_directories(to);
   test::write_text(to / "result.json", j.dump());
   return to;
@@ -166,7 +171,8 @@ TEST_F(VocabCli, FoldersThatAreNotAnalysesAndDancesWithoutKeyposes) {
   // One keypose, then none.
   for (std::size_t keep : {1u, 0u}) {
     json j = read_json(demo() / "result.json");
-    j["keyposes"] = json(std::vector<json>(j["keyposes"].begin(), j["keyposes"].begin() + static_cast<long>(keep)));
+    j["keyposes"] = json(
+        std::vector<json>(j["keyposes"].begin(), j["keyposes"].begin() + static_cast<long>(keep)));
     auto& v = j["vocabulary"];
     for (const char* k : {"keypose_beats", "keypose_offsets_ms", "keypose_poses_m"}) {
       v[k] = json(std::vector<json>(v[k].begin(), v[k].begin() + static_cast<long>(keep)));
@@ -180,7 +186,8 @@ TEST_F(VocabCli, FoldersThatAreNotAnalysesAndDancesWithoutKeyposes) {
   }
   // A truncated result.json.
   fs::create_directories(tmp / "cut");
-  test::write_text(tmp / "cut" / "result.json", test::read_text(demo() / "result.json").substr(0, 500));
+  test::write_text(tmp / "cut" / "result.json",
+                   test::read_text(demo() / "result.json").substr(0, 500));
   r = run_cli("vocabulary " + q(tmp / "cut"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("not valid JSON"));

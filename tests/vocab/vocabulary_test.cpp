@@ -25,19 +25,21 @@ std::vector<double> template_pose(std::size_t t, std::size_t markers) {
   std::vector<double> p;
   for (std::size_t j = 0; j < markers; ++j) {
     const double raise = ((j + t) % 3 == 0) ? 0.6 * static_cast<double>(t % 4 + 1) : 0.0;
-    p.insert(p.end(), {0.1 * static_cast<double>(j), raise + 0.05 * static_cast<double>(t), 0.02 * static_cast<double>(t)});
+    p.insert(p.end(), {0.1 * static_cast<double>(j), raise + 0.05 * static_cast<double>(t),
+                       0.02 * static_cast<double>(t)});
   }
   return p;
 }
 
-Input input_of(const std::vector<std::size_t>& templates, std::size_t markers, double noise_m, unsigned seed,
-               std::size_t beat_step = 1) {
+Input input_of(const std::vector<std::size_t>& templates, std::size_t markers, double noise_m,
+               unsigned seed, std::size_t beat_step = 1) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, noise_m);
   Input in;
   in.markers = markers;
   for (std::size_t i = 0; i < templates.size(); ++i) {
-    for (double v : template_pose(templates[i], markers)) in.poses_m.push_back(v + (noise_m > 0 ? noise(rng) : 0.0));
+    for (double v : template_pose(templates[i], markers))
+      in.poses_m.push_back(v + (noise_m > 0 ? noise(rng) : 0.0));
     in.frames.push_back(10 * i);
     in.beat_index.push_back(i * beat_step);
     in.offset_ms.push_back(10.0);
@@ -121,7 +123,8 @@ TEST(VocabPattern, KnownAnswerWithOneReplacement) {
   EXPECT_EQ(p.exceptions[0].found, 2);
   // The span ends at the last keypose (beat 28): 29 beats, 28 explained.
   EXPECT_NEAR(p.share, 28.0 / 29.0, kExactM);
-  EXPECT_EQ(p.text, "4 poses A–D on a 6-beat cycle, repeated 5 times (97 %); A replaced by C at repeat 4");
+  EXPECT_EQ(p.text,
+            "4 poses A–D on a 6-beat cycle, repeated 5 times (97 %); A replaced by C at repeat 4");
 }
 
 TEST(VocabPattern, ConstantEmptyAndRandomSequences) {
@@ -240,7 +243,8 @@ TEST(VocabBuild, RotatingTheDancerAboutTheVerticalLeavesTheClassesUnchanged) {
   auto fn = [&](double turn_per_frame) {
     return [=](std::size_t f, std::size_t m) -> std::array<double, 3> {
       const auto p = template_pose(tmpl[f / 4], kMarkers);
-      const double x = p[m * 3] - 0.3, y = p[m * 3 + 1] + 1.0, z = p[m * 3 + 2] + 0.1 * static_cast<double>(m % 2);
+      const double x = p[m * 3] - 0.3, y = p[m * 3 + 1] + 1.0,
+                   z = p[m * 3 + 2] + 0.1 * static_cast<double>(m % 2);
       const double a = turn_per_frame * static_cast<double>(f);
       return {std::cos(a) * x + std::sin(a) * z, y, -std::sin(a) * x + std::cos(a) * z};
     };
@@ -295,7 +299,8 @@ TEST(VocabShared, MatchesMarkersByNameAndNormalisesBodySize) {
   for (std::size_t k = 0; k < b0.keyposes(); ++k) {
     b.poses_m.insert(b.poses_m.end(), {0.0, 2.0, 0.0});
     for (std::size_t j = 0; j < 5; ++j)
-      for (int c = 0; c < 3; ++c) b.poses_m.push_back(1.2 * b0.poses_m[k * 18 + j * 3 + static_cast<std::size_t>(c)]);
+      for (int c = 0; c < 3; ++c)
+        b.poses_m.push_back(1.2 * b0.poses_m[k * 18 + j * 3 + static_cast<std::size_t>(c)]);
   }
   const Shared s = build_shared({dance_of("A", names, a), dance_of("B", names_b, b)});
   EXPECT_EQ(s.markers, (std::vector<std::string>{"m0", "m1", "m2", "m3", "m4"}));
@@ -314,7 +319,8 @@ TEST(VocabShared, MatchesMarkersByNameAndNormalisesBodySize) {
 
 TEST(VocabShared, DifferentSkeletonsAndTooFewKeyposesAreInputErrors) {
   const Input a = input_of({0, 1, 0}, 3, 0.0, 1);
-  EXPECT_THROW(build_shared({dance_of("A", {"a", "b", "c"}, a), dance_of("B", {"x", "y", "c"}, a)}), InputError);
+  EXPECT_THROW(build_shared({dance_of("A", {"a", "b", "c"}, a), dance_of("B", {"x", "y", "c"}, a)}),
+               InputError);
   const Input one = input_of({0}, 3, 0.0, 1);
   EXPECT_THROW(build_shared({dance_of("A", {"a", "b", "c"}, one)}), InputError);
   EXPECT_THROW(build_shared({}), InputError);
@@ -323,12 +329,16 @@ TEST(VocabShared, DifferentSkeletonsAndTooFewKeyposesAreInputErrors) {
 TEST(VocabRead, FoldersThatAreNotAnalysesAreInputErrors) {
   TempDir dir;
   const std::string missing = (dir / "nothing").string();
-  EXPECT_NE(test::input_error([&] { read_analysis(missing); }).find("not a folder"), std::string::npos);
-  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("no result.json"), std::string::npos);
+  EXPECT_NE(test::input_error([&] { read_analysis(missing); }).find("not a folder"),
+            std::string::npos);
+  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("no result.json"),
+            std::string::npos);
   test::write_text(dir / "result.json", "{\"keyposes\": [], \"input\": {}}");
-  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("vocabulary"), std::string::npos);
+  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("vocabulary"),
+            std::string::npos);
   test::write_text(dir / "result.json", "{not json");
-  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("not valid JSON"), std::string::npos);
+  EXPECT_NE(test::input_error([&] { read_analysis(dir.path().string()); }).find("not valid JSON"),
+            std::string::npos);
 }
 
 TEST(VocabLabels, LettersThenNumbers) {

@@ -58,23 +58,24 @@ struct Input {
   std::vector<double> poses_m;          ///< keyposes × markers × 3, pose space, metres
   std::vector<std::size_t> frames;      ///< per keypose: its frame
   std::vector<std::size_t> beat_index;  ///< per keypose: index of its beat in the motion's beats
-  std::vector<double> offset_ms;        ///< per keypose: pause candidate time − beat time, ms (NaN: none)
-  std::size_t beats = 0;                ///< beats in the motion (beat_index < beats)
-  int beats_per_bar = 4;                ///< for the bar position of a member (beat index mod it)
+  std::vector<double> offset_ms;  ///< per keypose: pause candidate time − beat time, ms (NaN: none)
+  std::size_t beats = 0;          ///< beats in the motion (beat_index < beats)
+  int beats_per_bar = 4;          ///< for the bar position of a member (beat index mod it)
   std::size_t keyposes() const noexcept { return frames.size(); }
 };
 
 /// One recurring pose.
 struct PoseClass {
-  std::size_t id = 0;                 ///< 0 … K−1, in order of first appearance
-  std::string label;                  ///< "A", "B", … ("Z", then "C27", …)
-  std::size_t medoid = 0;             ///< keypose index of the exemplar
+  std::size_t id = 0;      ///< 0 … K−1, in order of first appearance
+  std::string label;       ///< "A", "B", … ("Z", then "C27", …)
+  std::size_t medoid = 0;  ///< keypose index of the exemplar
   std::size_t medoid_frame = 0;
-  std::vector<std::size_t> members;   ///< keypose indices, ascending
-  double spread_m = 0.0;              ///< RMS distance of the members to the medoid
-  double max_distance_m = 0.0;        ///< farthest member from the medoid
-  std::vector<std::size_t> bar_positions;  ///< beats_per_bar counts: members on beat 1, 2, … of the bar
-  double mean_offset_ms = 0.0;        ///< mean pause-minus-beat offset of its members (NaN: none)
+  std::vector<std::size_t> members;  ///< keypose indices, ascending
+  double spread_m = 0.0;             ///< RMS distance of the members to the medoid
+  double max_distance_m = 0.0;       ///< farthest member from the medoid
+  std::vector<std::size_t>
+      bar_positions;            ///< beats_per_bar counts: members on beat 1, 2, … of the bar
+  double mean_offset_ms = 0.0;  ///< mean pause-minus-beat offset of its members (NaN: none)
 };
 
 /// A beat of the pattern where the dance did something else.
@@ -94,20 +95,20 @@ struct Pattern {
   std::size_t first_beat = 0;  ///< where cycle 1 starts (the first keypose's beat)
   std::vector<int> cycle;      ///< class id per position (−1: no keypose)
   std::vector<PatternException> exceptions;
-  std::string text;            ///< "8 poses A–H on a 12-beat cycle, repeated 11 times (99 %); …"
+  std::string text;  ///< "8 poses A–H on a 12-beat cycle, repeated 11 times (99 %); …"
 };
 
 struct Result {
   std::vector<PoseClass> classes;
-  std::vector<std::size_t> sequence;   ///< class id per keypose, keypose order
-  std::vector<int> beat_sequence;      ///< class id per beat (−1: no keypose)
-  std::string beat_string;             ///< the same as letters, '.' for none (classes ≤ 26)
+  std::vector<std::size_t> sequence;  ///< class id per keypose, keypose order
+  std::vector<int> beat_sequence;     ///< class id per beat (−1: no keypose)
+  std::string beat_string;            ///< the same as letters, '.' for none (classes ≤ 26)
   /// "option", "silhouette", "silhouette beyond the same-pose bound", "same-pose bound",
   /// "single keypose" or "none"
   std::string chosen_by;
-  double silhouette = 0.0;             ///< mean silhouette of the cut (0 for K = 1 or K = n)
-  std::size_t min_classes = 0;         ///< smallest K whose merges stay within same_pose_m
-  std::vector<double> merge_heights_m; ///< the n − 1 merge heights, ascending (average linkage)
+  double silhouette = 0.0;              ///< mean silhouette of the cut (0 for K = 1 or K = n)
+  std::size_t min_classes = 0;          ///< smallest K whose merges stay within same_pose_m
+  std::vector<double> merge_heights_m;  ///< the n − 1 merge heights, ascending (average linkage)
   double same_pose_m = 0.0;
   int beats_per_bar = 4;
   Pattern pattern;
@@ -138,7 +139,8 @@ Dendrogram average_linkage(std::span<const double> dist, std::size_t n);
 double silhouette(std::span<const double> dist, const std::vector<std::size_t>& labels);
 
 /// The shortest period that explains `beat_sequence` (class per beat, −1 none); see the header.
-Pattern find_pattern(const std::vector<int>& beat_sequence, std::size_t classes, const Options& options = {});
+Pattern find_pattern(const std::vector<int>& beat_sequence, std::size_t classes,
+                     const Options& options = {});
 
 /// Adjusted Rand index of two labellings of the same items (Hubert & Arabie); 1 when both put
 /// every item in one cluster or every item alone. Throws InputError on a size mismatch.
@@ -152,14 +154,15 @@ Result build(const Input& input, const Options& options = {});
 /// own), their beats among `beats_motion_s`, and their nearest pause candidate's offset.
 Input input_from(const motion::Clip& clip, const keypose::Result& keyposes,
                  const std::vector<pause::Candidate>& candidates,
-                 const std::vector<double>& beats_motion_s, int beats_per_bar, reduce::PoseSpace space);
+                 const std::vector<double>& beats_motion_s, int beats_per_bar,
+                 reduce::PoseSpace space);
 
 // ---- Several dances of one choreography --------------------------------------------------------
 
 /// One analysed dance, as read back from its result.json.
 struct Dance {
-  std::string name;                 ///< the analysis folder
-  std::vector<std::string> names;   ///< marker names
+  std::string name;                ///< the analysis folder
+  std::vector<std::string> names;  ///< marker names
   Input input;
   std::string pose_space = "heading";  ///< the pose space of input.poses_m (result.json pose_space)
 };
@@ -171,11 +174,11 @@ Dance read_analysis(const std::string& dir);
 struct DanceHits {
   std::string name;
   std::size_t keyposes = 0;
-  std::vector<std::size_t> sequence;       ///< shared class id per keypose of this dance
-  std::vector<std::size_t> hit;            ///< ids of the classes it hits, ascending
-  std::vector<std::size_t> missed;         ///< ids of the classes it never hits
-  std::vector<std::string> dropped;        ///< its markers not common to every dance
-  double scale = 1.0;                      ///< the size factor its poses were multiplied by
+  std::vector<std::size_t> sequence;  ///< shared class id per keypose of this dance
+  std::vector<std::size_t> hit;       ///< ids of the classes it hits, ascending
+  std::vector<std::size_t> missed;    ///< ids of the classes it never hits
+  std::vector<std::string> dropped;   ///< its markers not common to every dance
+  double scale = 1.0;                 ///< the size factor its poses were multiplied by
   std::string beat_string;
   Pattern pattern;
 };
@@ -184,16 +187,16 @@ struct Shared {
   Result vocabulary;                 ///< over every dance's keyposes, dance after dance
   std::vector<std::string> markers;  ///< the common markers used
   std::vector<DanceHits> dances;
-  std::vector<std::size_t> dance_of; ///< per pooled keypose: its dance
+  std::vector<std::size_t> dance_of;  ///< per pooled keypose: its dance
   std::vector<std::size_t> index_in_dance;
   std::vector<std::string> warnings;
 };
 
 /// One shared vocabulary of several dances: markers matched by name (the ones not in every dance
-/// dropped and listed), each dance scaled to the mean body size (the mean length of its "bones": the
-/// fifth of the marker pairs whose distance varies least over the keyposes of every dance), then
-/// all keyposes clustered together. Throws InputError when the dances share fewer than 2 markers,
-/// have fewer than 2 keyposes in all, or were analysed in different pose spaces.
+/// dropped and listed), each dance scaled to the mean body size (the mean length of its "bones":
+/// the fifth of the marker pairs whose distance varies least over the keyposes of every dance),
+/// then all keyposes clustered together. Throws InputError when the dances share fewer than 2
+/// markers, have fewer than 2 keyposes in all, or were analysed in different pose spaces.
 Shared build_shared(const std::vector<Dance>& dances, const Options& options = {});
 
 /// result.json's `vocabulary` object (docs/output.md) of one dance, with its keypose poses.
