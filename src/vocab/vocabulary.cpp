@@ -618,7 +618,7 @@ std::string write_shared(const Shared& shared, const std::string& out) {
     fs::create_directories(out, ec);
     if (ec) throw InputError(out + ": cannot create the folder: " + ec.message());
   }
-  const std::string path = dir ? (fs::path(out) / "vocabulary.json").string() : out;
+  std::string path = dir ? (fs::path(out) / "vocabulary.json").string() : out;
   detail::write_file_atomically(path, to_json(shared));
   return path;
 }
