@@ -368,7 +368,7 @@ Result build(const Input& in, const Options& options) {
     const auto within = static_cast<std::size_t>(
         std::count_if(tree.merges.begin(), tree.merges.end(),
                       [&](const auto& m) { return m.height_m <= options.same_pose_m; }));
-    r.min_classes = n - within;
+    r.classes_at_bound = n - within;
     std::size_t k = 0;
     if (n == 1) {
       k = 1;
@@ -381,29 +381,18 @@ Result build(const Input& in, const Options& options) {
     } else if (options.classes != 0) {
       k = options.classes;
       r.chosen_by = "option";
-    } else if (r.min_classes == 1) {
+    } else if (r.classes_at_bound == 1) {
       k = 1;
       r.chosen_by = "same-pose bound";
     } else {
-      // Silhouette over the cuts whose classes stay within the same-pose bound; when those need
-      // more classes than the cap (real dances rarely repeat a pose within a few centimetres),
-      // over every cut up to the cap, and the spreads say how loose the classes are.
-      const std::size_t upper = std::min(options.max_classes, n - 1);
-      std::size_t lower = r.min_classes;
+      // The best silhouette among the cuts that never separate two groups closer than the
+      // same-pose bound (K ≤ classes_at_bound: the cut at that height or above it) and K ≤ the cap.
+      const std::size_t upper = std::min({options.max_classes, n - 1, r.classes_at_bound});
+      const std::size_t lower = 2;
       r.chosen_by = "silhouette";
-      if (upper < 2) {  // two keyposes apart, or a cap of 1: no silhouette to compare
-        lower = upper + 1;
-        k = std::min(r.min_classes, options.max_classes);
+      if (upper < lower) {  // two keyposes apart, or a cap of 1: no silhouette to compare
+        k = std::min(r.classes_at_bound, options.max_classes);
         r.chosen_by = "same-pose bound";
-      } else if (lower > upper) {
-        lower = 2;
-        r.chosen_by = "silhouette beyond the same-pose bound";
-        r.warnings.push_back(
-            "the keyposes are more varied than " + std::to_string(upper) + " classes within " +
-            std::to_string(static_cast<int>(std::lround(options.same_pose_m * 1000))) +
-            " mm can hold (" + std::to_string(r.min_classes) +
-            " would be needed): the classes are chosen by silhouette alone and hold poses "
-            "further apart (see their spreads)");
       }
       double best = -2.0;
       for (std::size_t c = lower; c <= upper; ++c) {
@@ -543,7 +532,7 @@ ordered_json result_json(const Result& r, const Input& in, bool with_poses) {
                       {"beat_sequence", r.beat_string},
                       {"chosen_by", r.chosen_by},
                       {"silhouette", num(r.silhouette)},
-                      {"min_classes", r.min_classes},
+                      {"classes_at_bound", r.classes_at_bound},
                       {"same_pose_m", num(r.same_pose_m)},
                       {"beats_per_bar", r.beats_per_bar},
                       {"merge_heights_m", r.merge_heights_m},

@@ -235,6 +235,20 @@ TEST(VocabBuild, RecoversKnownClassesAndTheirPattern) {
   EXPECT_EQ(build(in, two).classes.size(), 2u);
 }
 
+// Repeats looser than the same-pose bound (3 cm of noise per coordinate: two copies ≈ 7 cm RMS
+// apart) still make one class each: the bound limits how finely a cut may split, not how loose a
+// class may be.
+TEST(VocabBuild, RecoversClassesLooserThanTheSamePoseBound) {
+  std::vector<std::size_t> truth;
+  for (int r = 0; r < 6; ++r) truth.insert(truth.end(), {0, 1, 2, 3});
+  const Input in = input_of(truth, 8, 0.03, 12);
+  const Result r = build(in);
+  EXPECT_GT(r.classes_at_bound, 4u);
+  ASSERT_EQ(r.classes.size(), 4u);
+  EXPECT_DOUBLE_EQ(adjusted_rand_index(truth, r.sequence), 1.0);
+  for (const auto& c : r.classes) EXPECT_GT(c.spread_m, kSamePoseM);
+}
+
 // The property: the dancer facing another way on every keypose leaves the classes unchanged in
 // the heading-free pose space (reduce::pose_frames, heading), the PCA's default.
 TEST(VocabBuild, RotatingTheDancerAboutTheVerticalLeavesTheClassesUnchanged) {

@@ -5,10 +5,9 @@
 //                                                   distance, in the PCA's pose space, metres
 //   clusters = average-linkage agglomeration of d (UPGMA), cut at K classes
 //   K        = --classes; else 1 when every merge stays within kSamePoseM (one pose); else the
-//              best mean silhouette among the cuts K ≤ kMaxAutoClasses whose merges stay within
-//              kSamePoseM (a class never joins poses further apart than that), or, when no such
-//              cut has K ≤ kMaxAutoClasses (real dances: their keyposes are ≥ 6 cm apart), the
-//              best silhouette among all cuts 2 ≤ K ≤ kMaxAutoClasses, with a warning
+//              best mean silhouette among the cuts 2 ≤ K ≤ min(K_s, kMaxAutoClasses), K_s the
+//              number of classes at height kSamePoseM: a cut never separates two groups of
+//              keyposes closer than the bound (the same pose)
 //   medoid   = the member with the least summed distance to the others; spread = RMS distance
 //              of the members to it
 //   pattern  = the shortest period p (beats) whose per-position majority explains at least
@@ -103,11 +102,12 @@ struct Result {
   std::vector<std::size_t> sequence;  ///< class id per keypose, keypose order
   std::vector<int> beat_sequence;     ///< class id per beat (−1: no keypose)
   std::string beat_string;            ///< the same as letters, '.' for none (classes ≤ 26)
-  /// "option", "silhouette", "silhouette beyond the same-pose bound", "same-pose bound",
-  /// "single keypose" or "none"
+  /// "option", "silhouette", "same-pose bound" (K = 1, or two keyposes), "single keypose" or
+  /// "none"
   std::string chosen_by;
   double silhouette = 0.0;              ///< mean silhouette of the cut (0 for K = 1 or K = n)
-  std::size_t min_classes = 0;          ///< smallest K whose merges stay within same_pose_m
+  /// Classes left after every merge within same_pose_m: the most an automatic cut may have
+  std::size_t classes_at_bound = 0;
   std::vector<double> merge_heights_m;  ///< the n − 1 merge heights, ascending (average linkage)
   double same_pose_m = 0.0;
   int beats_per_bar = 4;
