@@ -4,7 +4,7 @@
 set(KEYPOSE_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/keypose)
 
 pybind11_add_module(keypose_python MODULE
-  src/module.cpp src/options.cpp src/motion.cpp src/stages.cpp src/analysis.cpp src/retime.cpp)
+  src/module.cpp src/options.cpp src/motion.cpp src/stages.cpp src/analysis.cpp src/retime.cpp src/compare.cpp)
 target_link_libraries(keypose_python PRIVATE keypose keypose_warnings)
 target_compile_definitions(keypose_python PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")
 set_target_properties(keypose_python PROPERTIES

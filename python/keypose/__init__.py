@@ -31,6 +31,7 @@ from ._keypose import (  # noqa: F401  (the public API)
     analyze_defaults,
     beat_align_score,
     beat_alignment,
+    compare,
     evaluate,
     find_pauses,
     marker_velocities,
@@ -49,7 +50,7 @@ from ._keypose import (  # noqa: F401  (the public API)
 __all__ = [
     "Analysis", "Basis", "BasisResult", "Beats", "Candidate", "InputError", "Keypose", "Keyposes",
     "Motion", "OptionError", "Pauses", "PoseFrames", "RawMotion", "Reduction", "__version__",
-    "analysis", "analyze", "analyze_defaults", "beat_align_score", "beat_alignment", "evaluate", "find_pauses",
+    "analysis", "analyze", "analyze_defaults", "beat_align_score", "beat_alignment", "compare", "evaluate", "find_pauses",
     "marker_velocities", "pose_frames", "prepare", "read_motion", "read_raw_motion", "reduce", "retime",
     "select_keyposes",
     "track_beats", "uniform_frames", "write_motion",

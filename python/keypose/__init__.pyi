@@ -453,6 +453,13 @@ def retime(input: PathLike, *, to: PathLike | None = None, tempo_bpm: float | No
     stored (positions frames x points x 3, the input's unit), rate_hz, audio_offset_s,
     source_frames, knots and keyposes (RetimeKnots), tempo_ratio, start_beat, warnings, written."""
 
+def compare(ref: PathLike, other: PathLike, *, out: PathLike | None = None,
+            align: Literal["auto", "beats", "dtw"] = "auto", ref_audio: PathLike | None = None,
+            other_audio: PathLike | None = None, dtw_band_s: float = 8.0) -> dict:
+    """One performance against another (keypose compare): compare.json as a dict (keyposes,
+    summary, alignment, normalisation, ref, other, warnings); with out, writes compare.json and
+    compare.html."""
+
 def analyze_defaults() -> dict[str, object]:
     """{option: default} of analyze()'s keyword options."""
 

@@ -173,5 +173,6 @@ void bind_motion(py::module_& m);
 void bind_stages(py::module_& m);
 void bind_analysis(py::module_& m);
 void bind_retime(py::module_& m);
+void bind_compare(py::module_& m);
 
 }  // namespace keypose::python

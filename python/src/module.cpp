@@ -36,4 +36,5 @@ PYBIND11_MODULE(_keypose, m) {
   keypose::python::bind_stages(m);
   keypose::python::bind_analysis(m);
   keypose::python::bind_retime(m);
+  keypose::python::bind_compare(m);
 }

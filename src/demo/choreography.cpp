@@ -118,9 +118,11 @@ const std::array<ChoreoPose, kPoseCount>& choreography_poses() {
   return poses;
 }
 
-Choreography::Choreography(double tempo_bpm, double motion_start_s, double motion_end_s)
+Choreography::Choreography(double tempo_bpm, double motion_start_s, double motion_end_s,
+                           Variation variation)
     : beat_period_s_(60.0 / tempo_bpm),
       hold_half_s_(0.5 * kHoldFraction * beat_period_s_),
+      variation_(std::move(variation)),
       path_step_m_(kPathTableStepM) {
   assert(tempo_bpm > 0.0 && motion_end_s >= motion_start_s);
   // The first beat whose whole hold lies at or after the motion start opens cycle 0.
@@ -134,6 +136,10 @@ Choreography::Choreography(double tempo_bpm, double motion_start_s, double motio
   const long last = static_cast<long>(std::ceil(motion_end_s / beat_period_s_)) + kMarginBeats;
   for (long k = first; k <= last; ++k) {
     if (role(k) == BeatRole::hold) holds_.push_back({k, beat_time_s(k)});
+  }
+  for (const Hold& h : holds_) {
+    const auto& skipped = variation_.skipped_beats;
+    if (std::find(skipped.begin(), skipped.end(), h.beat) == skipped.end()) pose_holds_.push_back(h);
   }
 
   const auto& poses = choreography_poses();
@@ -207,28 +213,32 @@ Choreography::Progress Choreography::progress(double song_s) const noexcept {
   return p;
 }
 
+const Pose& Choreography::held_pose(long beat) const noexcept {
+  for (const auto& [b, p] : variation_.changed_poses) {
+    if (b == beat) return p;
+  }
+  return choreography_poses()[pose_of(beat)].pose;
+}
+
 BodyState Choreography::at(double song_s) const {
-  assert(!holds_.empty());
-  const auto& poses = choreography_poses();
+  assert(!pose_holds_.empty());
   BodyState state;
 
   // The last hold that has begun at song_s.
-  auto it = std::upper_bound(holds_.begin(), holds_.end(), song_s, [this](double t, const Hold& h) {
-    return t < h.time_s - hold_half_s_;
-  });
-  if (it == holds_.begin()) {
-    state.pose = poses[pose_of(holds_.front().beat)].pose;
+  auto it = std::upper_bound(pose_holds_.begin(), pose_holds_.end(), song_s,
+                             [this](double t, const Hold& h) { return t < h.time_s - hold_half_s_; });
+  if (it == pose_holds_.begin()) {
+    state.pose = held_pose(pose_holds_.front().beat);
   } else {
     const Hold& prev = *(it - 1);
-    const Pose& from = poses[pose_of(prev.beat)].pose;
-    if (song_s <= prev.time_s + hold_half_s_ || it == holds_.end()) {
+    const Pose& from = held_pose(prev.beat);
+    if (song_s <= prev.time_s + hold_half_s_ || it == pose_holds_.end()) {
       state.pose = from;
     } else {
       const Hold& next = *it;
       const double start = prev.time_s + hold_half_s_;
       const double end = next.time_s - hold_half_s_;
-      state.pose = blend(from, poses[pose_of(next.beat)].pose,
-                         minimum_jerk((song_s - start) / (end - start)));
+      state.pose = blend(from, held_pose(next.beat), minimum_jerk((song_s - start) / (end - start)));
     }
   }
 

@@ -16,6 +16,7 @@
 
 #include <array>
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "demo/body_internal.hpp"
@@ -57,12 +58,23 @@ struct BodyState {
   double heading_rad = 0.0;  ///< the body's forward axis is (sin h, 0, cos h) in the world
 };
 
+/// Another performance of the same choreography (the demo's student): holds danced through
+/// without stopping, and holds whose pose differs.
+struct Variation {
+  /// Hold beats the figure moves through: the movement runs from the hold before to the hold
+  /// after in one minimum-jerk sweep, at speed on the skipped beat.
+  std::vector<long> skipped_beats;
+  /// (hold beat, the pose held there instead of the choreography's).
+  std::vector<std::pair<long, Pose>> changed_poses;
+};
+
 class Choreography {
  public:
   /// The motion covers song times [motion_start_s, motion_end_s]. The cycle is placed so that its
   /// first hold (pose 0) is the first hold whose whole hold lies inside the motion; what comes
   /// before it (the end of an earlier cycle) is danced too.
-  Choreography(double tempo_bpm, double motion_start_s, double motion_end_s);
+  Choreography(double tempo_bpm, double motion_start_s, double motion_end_s,
+               Variation variation = {});
 
   double beat_period_s() const noexcept { return beat_period_s_; }
   /// Song time of beat k: k · 60 / tempo, exactly.
@@ -77,6 +89,9 @@ class Choreography {
   BeatRole role(long beat) const noexcept;
   /// Pose held on a hold beat (undefined for a through beat).
   std::size_t pose_of(long beat) const noexcept;
+
+  /// The pose held on a hold beat: the choreography's, or the variation's changed pose.
+  const Pose& held_pose(long beat) const noexcept;
 
   /// Pose and body placement at song time `song_s` (no sway, no noise).
   BodyState at(double song_s) const;
@@ -107,6 +122,8 @@ class Choreography {
   double hold_half_s_;
   long origin_beat_ = 0;
   std::vector<Hold> holds_;  // every hold beat around the motion, ascending
+  std::vector<Hold> pose_holds_;  // those held (the variation's skipped ones left out)
+  Variation variation_;
   std::vector<Ramp> ramps_;
   Progress at_start_;
   // Floor path: positions at equal arc-length steps over one closed loop.

@@ -33,6 +33,7 @@
 #include "keypose/beat/evaluate.hpp"
 #include "keypose/beat/output.hpp"
 #include "keypose/beat/tracker.hpp"
+#include "keypose/compare/compare.hpp"
 #include "keypose/demo/score.hpp"
 #include "keypose/demo/synth.hpp"
 #include "keypose/error.hpp"
@@ -597,7 +598,11 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   base.validate();
   const fs::path input = fs::path(out_dir) / "input";
   std::printf("demo     writing a synthetic dance and its song to %s\n", input.string().c_str());
-  const keypose::demo::Truth truth = keypose::demo::write_demo_dance(input.string(), demo_options);
+  keypose::demo::Truth truth = keypose::demo::write_demo_dance(input.string(), demo_options);
+  const fs::path student = fs::path(out_dir) / "student";
+  std::printf("demo     writing a second performance (another body, known timing and pose errors) to %s\n",
+              student.string().c_str());
+  truth.student = keypose::demo::write_demo_student(student.string(), demo_options, truth);
   keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(input.string(), base);
   const AnalyzeOptions o = finish_options(flags, in.clip);
   const double rate = in.clip.rate_hz();
@@ -1036,6 +1041,57 @@ struct RetimeFlags {
   }
 };
 
+
+struct CompareFlags {
+  std::string ref;
+  std::string other;
+  std::string out;
+  std::string ref_audio;
+  std::string other_audio;
+  std::string align = "auto";
+  keypose::compare::Options options;
+
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("REF", ref,
+                   "The reference (a master): a folder written by `keypose analyze`, a dance folder, or a motion "
+                   "file with --ref-audio")
+        ->required();
+    cmd.add_option("OTHER", other, "The other performance (a student), as REF (--other-audio for a file)")
+        ->required();
+    cmd.add_option("--out", out, "Output folder: compare.json, compare.html (written all or nothing)")->required();
+    cmd.add_option("--ref-audio", ref_audio, "REF's song, when REF is a motion file");
+    cmd.add_option("--other-audio", other_audio, "OTHER's song, when OTHER is a motion file");
+    cmd.add_option("--align", align,
+                   "REF time onto OTHER's: auto (beats when both dances are beat-locked, else DTW), beats, dtw")
+        ->capture_default_str();
+    cmd.add_option("--dtw-band-s", options.dtw_band_s, "DTW: the Sakoe-Chiba band's half-width (1 to 120 s)")
+        ->capture_default_str();
+  }
+};
+
+int run_compare(CompareFlags& f) {
+  require_out(f.out);
+  f.options.align = keypose::compare::parse_align_mode(f.align);
+  f.options.ref_analysis.audio = f.ref_audio;
+  f.options.other_analysis.audio = f.other_audio;
+  f.options.validate();
+  const keypose::compare::Result r = keypose::compare::compare(f.ref, f.other, f.options);
+  for (const auto& w : r.warnings) std::fprintf(stderr, "keypose compare: warning: %s\n", w.c_str());
+  keypose::compare::write_compare(r, f.out);
+  const auto& s = r.summary;
+  const auto& n = r.normalisation;
+  std::printf("points   %zu matched by name (%zu of REF's and %zu of OTHER's dropped); OTHER scaled by %.4f (%s)\n",
+              n.points.size(), n.dropped_ref.size(), n.dropped_other.size(), n.body_scale, n.scale_from.c_str());
+  std::printf("aligned  by %s: %s\n", r.alignment.method.c_str(), r.alignment.reason.c_str());
+  std::printf("keyposes %zu of %zu hit; offset %+.0f ms mean, %.0f ms spread; pose error %.0f mm mean\n", s.hits,
+              s.keyposes, 1000.0 * (std::isfinite(s.mean_offset_s) ? s.mean_offset_s : 0.0),
+              1000.0 * (std::isfinite(s.sd_offset_s) ? s.sd_offset_s : 0.0),
+              1000.0 * (std::isfinite(s.mean_pose_error_m) ? s.mean_pose_error_m : 0.0));
+  std::printf("score    %.0f / 100 (%s)\n", s.score, s.grade.c_str());
+  std::printf("wrote    %s/compare.json, %s/compare.html\n", f.out.c_str(), f.out.c_str());
+  return kExitOk;
+}
+
 int run_retime(RetimeFlags& f) {
   require_out(f.out);
   f.options.analysis = f.analysis.settings();
@@ -1169,6 +1225,13 @@ static int run(int argc, char** argv) {
       "columns (LFHD_x_mm). BVH is written from a .bvh (the same hierarchy, channels, values and\n"
       "Frame Time) or an .amc with its .asf (docs/formats.md, \"AMC → BVH\"), never from points.");
 
+  // compare
+  auto* compare = app.add_subcommand(
+      "compare", "One performance against another (a student against a master): keyposes hit, timing, "
+                 "pose difference by body part, a score (compare.json, compare.html)");
+  CompareFlags compare_flags;
+  compare_flags.add_to(*compare);
+
   // retime
   auto* retime = app.add_subcommand(
       "retime", "Move a dance onto other music, beat for beat: each keypose lands on its new beat "
@@ -1250,6 +1313,7 @@ static int run(int argc, char** argv) {
     if (*convert) return run_convert(convert_in, convert_out, convert_flags);
     if (*demo) return run_demo(demo_out, demo_options, demo_flags);
     if (*retime) return run_retime(retime_flags);
+    if (*compare) return run_compare(compare_flags);
     if (*study_create) return run_study_create(study_create_flags);
     if (*study_results) return run_study_results(study_results_flags);
     if (*study_serve) return run_study_serve(study_serve_flags);

@@ -7,7 +7,9 @@
 // intro before the dance starts.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,36 @@ struct DemoOptions {
   void validate() const;
 };
 
+/// A pose deviation the student dances on purpose: one arm raised or lowered about its shoulder.
+struct StudentDeviation {
+  std::size_t keypose = 0;  ///< index into Truth::keypose_frames
+  std::string part;         ///< "arms"
+  std::string side;         ///< "left" or "right"
+  double angle_deg = 0.0;   ///< the whole arm turned this much about the shoulder
+};
+
+/// The second performance of the demo's choreography (DIR/student/, docs/compare.md): another
+/// body, placed and facing elsewhere on the floor, holding each keypose a known time early or
+/// late, two keyposes danced through, three arms off. Everything follows from the options' seed.
+struct StudentTruth {
+  double body_scale = 1.0;      ///< the student's lengths / the reference's
+  double turn_deg = 0.0;        ///< the student's floor turned about the vertical, degrees
+  double shift_x_m = 0.0;       ///< … and moved, world x and z, metres
+  double shift_z_m = 0.0;
+  /// Per true keypose: the student's hold is the reference's moved by this much as a whole, s
+  /// (negative: early); unset where skipped.
+  std::vector<std::optional<double>> offsets_s;
+  std::vector<std::size_t> skipped;  ///< indices of true keyposes danced through
+  std::vector<StudentDeviation> deviations;
+};
+
+/// The student's body relative to the reference's (0.92: a dancer 8 % smaller).
+inline constexpr double kStudentBodyScale = 0.92;
+/// The largest timing offset of a student's hold, s. Offsets of neighbouring holds differ by at
+/// most 0.9 × this, a third of the shortest transition at the demo's fastest tempo or less, so
+/// that the student's clock never runs backwards.
+inline constexpr double kStudentMaxOffsetS = 0.12;
+
 /// What the example is known to contain.
 struct Truth {
   double tempo_bpm = 0.0;
@@ -51,15 +83,26 @@ struct Truth {
   /// are audio_offset_s and 1.
   double true_offset_s = 0.0;
   double true_rate_ratio = 1.0;
+  /// The student, when written (write_demo_student).
+  std::optional<StudentTruth> student;
 };
 
 /// Writes a dance folder (skeletons.json, config.json, audio.wav) into `dir` and returns the
 /// truth. `dir` is created if needed.
 Truth write_demo_dance(const std::string& dir, const DemoOptions& options = {});
 
+/// Writes the student's dance folder (the same song, the same take interval) into `dir`: a body
+/// kStudentBodyScale of the reference's, on a floor turned and moved, each hold shifted as a
+/// whole by its offset (only the transitions between holds absorb the differences), two holds
+/// danced through and three arms 16°, 23° and 30° off. `truth` is the reference's, from
+/// write_demo_dance with the same options. Returns what the student does.
+StudentTruth write_demo_student(const std::string& dir, const DemoOptions& options, const Truth& truth);
+
 /// The truth as JSON: {"tempo_bpm", "beats_s", "keyposes": {"frames": [...], "time_s": [...]},
 /// "through_frames", "audio_offset_s", "rate_hz", "beats_per_bar", "sync": {"offset_error_s",
-/// "drift", "offset_s", "rate_ratio"}}.
+/// "drift", "offset_s", "rate_ratio"}}, and when the student was written "student": {"offsets_s"
+/// (null where skipped), "skipped", "deviations": [{"keypose", "part", "side", "angle_deg"}],
+/// "body_scale", "turn_deg", "shift_m"}.
 std::string truth_to_json(const Truth& truth, double rate_hz);
 
 }  // namespace keypose::demo

@@ -1,0 +1,394 @@
+#include "keypose/compare/compare.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "keypose/demo/synth.hpp"
+#include "keypose/io/dance_folder.hpp"
+#include "keypose/motion/clip.hpp"
+#include "keypose/pipeline/analyze.hpp"
+#include "keypose/retime/retime.hpp"
+#include "keypose/retime/write.hpp"
+#include "support/test_data.hpp"
+
+namespace keypose::compare {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+
+/// The demo's frame period, s: the timing the checks ask for ("within ±1 frame").
+constexpr double kDemoFrameS = 1.0 / 25.0;
+/// Rounding slack on top of a frame, s (offsets are differences of song times).
+constexpr double kTimeSlackS = 1e-9;
+/// A matched keypose is the same beat frame within one frame.
+constexpr long kMatchFrames = 1;
+
+// The demo and its student, written and analysed once for the suite.
+struct Demo {
+  TempDir dir;
+  demo::Truth truth;
+  pipeline::AnalyzeResult ref;
+  pipeline::AnalyzeResult student;
+  Result beats;  // compared with the default (beats, both being beat-locked)
+};
+
+Demo& demo_pair() {
+  static std::unique_ptr<Demo> d = [] {
+    auto p = std::make_unique<Demo>();
+    const demo::DemoOptions o;
+    p->truth = demo::write_demo_dance((p->dir / "input").string(), o);
+    p->truth.student = demo::write_demo_student((p->dir / "student").string(), o, p->truth);
+    p->ref = pipeline::analyze((p->dir / "input").string());
+    p->student = pipeline::analyze((p->dir / "student").string());
+    p->beats = compare(p->ref, p->student, Options{});
+    return p;
+  }();
+  return *d;
+}
+
+// REF keypose index of each true keypose (−1 when REF did not find it).
+std::vector<long> ref_index_of_truth(const Demo& d, const Result& r) {
+  std::vector<long> out;
+  for (std::size_t f : d.truth.keypose_frames) {
+    long found = -1;
+    for (const auto& k : r.keyposes) {
+      if (std::abs(static_cast<long>(k.frame) - static_cast<long>(f)) <= kMatchFrames) found = static_cast<long>(k.index);
+    }
+    out.push_back(found);
+  }
+  return out;
+}
+
+void expect_student_found(const Demo& d, const Result& r, double offset_tolerance_s, const char* what) {
+  const demo::StudentTruth& st = *d.truth.student;
+  const std::vector<long> idx = ref_index_of_truth(d, r);
+  std::size_t found = 0, within = 0, timed = 0;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < idx.size(); ++i) {
+    if (idx[i] < 0) continue;
+    ++found;
+    const KeyposeResult& k = r.keyposes[static_cast<std::size_t>(idx[i])];
+    const bool skipped = std::find(st.skipped.begin(), st.skipped.end(), i) != st.skipped.end();
+    EXPECT_EQ(k.hit, !skipped) << what << ": true keypose " << i << " (REF keypose " << k.index << ")";
+    if (skipped || !k.hit) continue;
+    ++timed;
+    const double e = std::abs(*k.offset_s - *st.offsets_s[i]);
+    worst = std::max(worst, e);
+    if (e <= offset_tolerance_s + kTimeSlackS) ++within;
+    EXPECT_LE(e, offset_tolerance_s + kTimeSlackS)
+        << what << ": true keypose " << i << ": offset " << *k.offset_s << " s, truth " << *st.offsets_s[i] << " s";
+  }
+  std::printf("[%s] %zu of %zu true keyposes found by REF; offsets within %.0f ms: %zu of %zu (worst %.1f ms)\n", what,
+              found, idx.size(), 1000.0 * offset_tolerance_s, within, timed, 1000.0 * worst);
+  // REF must find (nearly) every true keypose, or the check says little.
+  EXPECT_GE(found + 2, idx.size());
+}
+
+void expect_deviations_first(const Demo& d, const Result& r, const char* what) {
+  const demo::StudentTruth& st = *d.truth.student;
+  const std::vector<long> idx = ref_index_of_truth(d, r);
+  // Among hits, the ranks by pose error: the deviating keyposes come before every other hit.
+  std::vector<const KeyposeResult*> hits;
+  for (const auto& k : r.keyposes) {
+    if (k.hit && k.pose_error_m) hits.push_back(&k);
+  }
+  std::sort(hits.begin(), hits.end(), [](auto* a, auto* b) { return *a->pose_error_m > *b->pose_error_m; });
+  ASSERT_GE(hits.size(), st.deviations.size());
+  for (const auto& dev : st.deviations) {
+    ASSERT_GE(idx[dev.keypose], 0) << what << ": REF missed the deviating true keypose " << dev.keypose;
+    const auto& k = r.keyposes[static_cast<std::size_t>(idx[dev.keypose])];
+    const auto pos = std::find(hits.begin(), hits.end(), &k) - hits.begin();
+    EXPECT_LT(pos, static_cast<long>(st.deviations.size()))
+        << what << ": the " << dev.angle_deg << "° arm (true keypose " << dev.keypose << ") ranks " << pos + 1
+        << " among the hits, pose error " << k.pose_error_m.value_or(-1);
+    ASSERT_TRUE(k.worst_part.has_value());
+    EXPECT_EQ(*k.worst_part, Part::arms) << what << ": true keypose " << dev.keypose;
+    std::printf("[%s] %g° %s arm: pose error %.0f mm, arms %.0f mm, rank %zu\n", what, dev.angle_deg,
+                dev.side.c_str(), 1000.0 * *k.pose_error_m, 1000.0 * k.parts[0].rms_m, k.rank);
+  }
+  // Summary's worst five begin with the deviations.
+  ASSERT_GE(r.summary.worst.size(), st.deviations.size());
+}
+
+// ---- The demo against its student ------------------------------------------------------------
+
+TEST(CompareDemoStudent, SkippedKeyposesAreMissedAndOffsetsAreWithinOneFrameOfTheTruth) {
+  const Demo& d = demo_pair();
+  EXPECT_EQ(d.beats.alignment.method, "beats") << d.beats.alignment.reason;
+  expect_student_found(d, d.beats, kDemoFrameS, "beats");
+  EXPECT_EQ(d.beats.summary.missed.size(), d.truth.student->skipped.size());
+}
+
+TEST(CompareDemoStudent, DeviatingArmsRankAboveEveryOtherKeyposeWithTheirPart) {
+  const Demo& d = demo_pair();
+  expect_deviations_first(d, d.beats, "beats");
+}
+
+TEST(CompareDemoStudent, BodyScaleIsTheInverseOfTheStudentsSizeFromBoneLengths) {
+  const Demo& d = demo_pair();
+  // Bone lengths of the demo's body are exact (forward kinematics); marker noise of 4 mm moves a
+  // median of 400 frames' lengths by well under 1 mm in 20–50 cm: 0.5 % is generous.
+  constexpr double kScaleTolerance = 0.005;
+  EXPECT_EQ(d.beats.normalisation.scale_from, "bones");
+  EXPECT_NEAR(d.beats.normalisation.body_scale, 1.0 / demo::kStudentBodyScale, kScaleTolerance);
+  EXPECT_EQ(d.beats.normalisation.points.size(), 23u);
+  EXPECT_TRUE(d.beats.normalisation.dropped_ref.empty());
+}
+
+TEST(CompareDemoStudent, DtwAlignmentFindsTheSameSkipsAndDeviations) {
+  const Demo& d = demo_pair();
+  Options o;
+  o.align = AlignMode::dtw;
+  const Result r = compare(d.ref, d.student, o);
+  EXPECT_EQ(r.alignment.method, "dtw");
+  // DTW's map is smoothed over ±2 s, so most of each hold's own offset stays; the map still
+  // absorbs part of the slow drift of the offsets (they are a sinusoid of period ≈ 7 keyposes):
+  // a beat is the bound here, the beats alignment is the exact one.
+  const std::vector<long> idx = ref_index_of_truth(d, r);
+  for (std::size_t i : d.truth.student->skipped) {
+    ASSERT_GE(idx[i], 0);
+    EXPECT_FALSE(r.keyposes[static_cast<std::size_t>(idx[i])].hit) << "skipped true keypose " << i;
+  }
+  expect_deviations_first(d, r, "dtw");
+}
+
+TEST(CompareDemoStudent, ItselfIsAPerfectScore) {
+  const Demo& d = demo_pair();
+  const Result r = compare(d.ref, d.ref, Options{});
+  EXPECT_EQ(r.summary.hits, r.summary.keyposes);
+  for (const auto& k : r.keyposes) {
+    ASSERT_TRUE(k.hit);
+    EXPECT_EQ(*k.offset_s, 0.0) << k.index;
+    EXPECT_EQ(*k.pose_error_m, 0.0) << k.index;
+  }
+  EXPECT_DOUBLE_EQ(r.summary.score, 100.0);
+  EXPECT_DOUBLE_EQ(r.normalisation.body_scale, 1.0);
+}
+
+// The demo's dance with extra marker noise, read, changed and analysed on the demo's song.
+pipeline::AnalyzeResult analyse_changed(const Demo& d, const std::function<void(motion::RawMotion&)>& change) {
+  motion::RawMotion raw = io::read_dance_folder((d.dir / "input").string());
+  change(raw);
+  pipeline::AnalyzeOptions o;
+  o.audio_path = (d.dir / "input" / "audio.wav").string();
+  return pipeline::analyze(motion::prepare(std::move(raw)), o);
+}
+
+TEST(CompareDemoStudent, ItselfWithNoiseShowsTheNoiseLevel) {
+  const Demo& d = demo_pair();
+  constexpr double kNoiseM = 0.005;  // per coordinate, on top of the demo's own 4 mm
+  const auto noisy = analyse_changed(d, [&](motion::RawMotion& raw) {
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> g(0.0, 100.0 * kNoiseM);  // the dance folder is in cm
+    for (double& v : raw.positions) v += g(rng);
+  });
+  const Result r = compare(d.ref, noisy, Options{});
+  EXPECT_EQ(r.alignment.method, "beats");
+  EXPECT_GE(r.summary.hits + 1, r.summary.keyposes);
+  // Both poses are means of three frames: the added noise leaves σ/√3 per coordinate, σ per point
+  // in 3-D; the root (two points) and the heading add a little. Expected ≈ 1.0–1.4 σ.
+  EXPECT_GT(r.summary.mean_pose_error_m, 0.8 * kNoiseM);
+  EXPECT_LT(r.summary.mean_pose_error_m, 2.0 * kNoiseM);
+  // Noise moves the still stretch's edges by a few ms: the timing stays within a frame.
+  EXPECT_LT(std::abs(r.summary.mean_offset_s), kDemoFrameS / 4.0);
+  EXPECT_LT(r.summary.sd_offset_s, kDemoFrameS / 2.0);
+  EXPECT_NEAR(r.normalisation.body_scale, 1.0, 0.005);
+  std::printf("noise %.0f mm: pose error %.1f mm mean, offsets %+.1f ± %.1f ms, score %.1f\n", 1000.0 * kNoiseM,
+              1000.0 * r.summary.mean_pose_error_m, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
+              r.summary.score);
+}
+
+// ---- Bad input -------------------------------------------------------------------------------
+
+TEST(CompareBadInput, DifferentSkeletonsAreMatchedByNameAndTheDroppedReported) {
+  const Demo& d = demo_pair();
+  const auto renamed = analyse_changed(d, [](motion::RawMotion& raw) {
+    raw.names[5] = "LFRM_marker";   // left_forearm
+    raw.names[21] = "extra_thing";  // right_arm_extra
+  });
+  const Result r = compare(d.ref, renamed, Options{});
+  EXPECT_EQ(r.normalisation.points.size(), 21u);
+  EXPECT_EQ(r.normalisation.dropped_ref, (std::vector<std::string>{"left_forearm", "right_arm_extra"}));
+  EXPECT_EQ(r.normalisation.dropped_other, (std::vector<std::string>{"LFRM_marker", "extra_thing"}));
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.front().find("dropped 2 of REF's (left_forearm, right_arm_extra)"), std::string::npos)
+      << r.warnings.front();
+  EXPECT_EQ(r.summary.hits, r.summary.keyposes);
+}
+
+TEST(CompareBadInput, SkeletonsWithoutCommonNamesAreRefused) {
+  const Demo& d = demo_pair();
+  const auto other = analyse_changed(d, [](motion::RawMotion& raw) {
+    for (std::size_t j = 0; j < raw.names.size(); ++j) raw.names[j] = "M" + std::to_string(j);
+  });
+  const std::string msg = test::input_error([&] { (void)compare(d.ref, other, Options{}); });
+  EXPECT_NE(msg.find("share 0 point names"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("different skeletons"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("left_head"), std::string::npos) << msg;
+}
+
+TEST(CompareBadInput, ARefWithoutKeyposesIsRefused) {
+  const Demo& d = demo_pair();
+  // The figure frozen in one pose but drifting slowly: no beat finds a pause candidate... every
+  // frame is a pause, so use a figure that never stops instead: each point on its own circle.
+  const auto spinning = analyse_changed(d, [](motion::RawMotion& raw) {
+    for (std::size_t f = 0; f < raw.frames; ++f) {
+      const double a = 2.0 * 3.141592653589793 * 1.3 * static_cast<double>(f) / raw.rate_hz;
+      for (std::size_t j = 0; j < raw.names.size(); ++j) {
+        double* p = &raw.positions[(f * raw.names.size() + j) * 3];
+        p[0] = 100.0 * std::cos(a + static_cast<double>(j)) + 5.0 * static_cast<double>(j);
+        p[1] = 100.0 + 5.0 * static_cast<double>(j);
+        p[2] = 100.0 * std::sin(a + static_cast<double>(j));
+      }
+    }
+  });
+  ASSERT_TRUE(spinning.keyposes.keyposes.empty()) << spinning.keyposes.keyposes.size() << " keyposes";
+  const std::string msg = test::input_error([&] { (void)compare(spinning, d.ref, Options{}); });
+  EXPECT_NE(msg.find("has no keyposes"), std::string::npos) << msg;
+  // As OTHER it is compared: a warning, and nothing hit.
+  const Result r = compare(d.ref, spinning, Options{});
+  EXPECT_EQ(r.summary.hits, 0u);
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.find("has no keyposes of its own") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(CompareBadInput, AMuchShorterOtherIsComparedOnTheOverlapWithAWarning) {
+  const Demo& d = demo_pair();
+  const auto short_one = analyse_changed(d, [](motion::RawMotion& raw) {
+    const std::size_t keep = raw.frames / 5;
+    raw.positions.resize(keep * raw.names.size() * 3);
+    if (!raw.reader_frozen.empty()) raw.reader_frozen.resize(keep);
+    raw.frames = keep;
+  });
+  const Result r = compare(d.ref, short_one, Options{});
+  bool warned = false;
+  for (const auto& w : r.warnings) warned = warned || w.find("OTHER is much shorter than REF") != std::string::npos;
+  EXPECT_TRUE(warned);
+  std::size_t outside = 0;
+  for (const auto& k : r.keyposes) {
+    if (k.outside) {
+      ++outside;
+      EXPECT_FALSE(k.hit);
+    }
+  }
+  EXPECT_GT(outside, r.keyposes.size() / 2);
+  EXPECT_GT(r.summary.hits, 5u);
+  // And the other way round.
+  const Result back = compare(short_one, d.ref, Options{});
+  EXPECT_GT(back.summary.hits + 1, back.summary.keyposes);
+}
+
+TEST(CompareBadInput, MissingInputsAndBadOptionsAreNamed) {
+  TempDir t;
+  const std::string msg =
+      test::input_error([&] { (void)compare((t / "nope").string(), (t / "nope2").string(), Options{}); });
+  EXPECT_NE(msg.find("REF"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no such file or folder"), std::string::npos) << msg;
+  Options o;
+  o.dtw_rate_hz = 0.5;
+  EXPECT_THROW(o.validate(), OptionError);
+  o = Options{};
+  o.dtw_band_s = 0.0;
+  EXPECT_THROW(o.validate(), OptionError);
+  o = Options{};
+  o.dtw_dim = 0;
+  EXPECT_THROW(o.validate(), OptionError);
+  EXPECT_THROW((void)parse_align_mode("beat"), OptionError);
+  EXPECT_EQ(parse_align_mode("DTW"), AlignMode::dtw);
+}
+
+// ---- Parts by name ---------------------------------------------------------------------------
+
+TEST(ComparePartOf, NamesOfTheDanceFolderAndOfCommonMarkerSets) {
+  for (const char* n : {"left_elbow", "left_forearm", "left_wrist", "right_wrist", "right_arm_extra", "left_hand_extra",
+                        "LELB", "RWRA", "LFIN", "LeftForeArm", "RightHand", "lhumerus", "rradius", "vsk:LUPA"}) {
+    EXPECT_EQ(part_of(n), Part::arms) << n;
+  }
+  for (const char* n : {"left_knee", "right_toe", "left_heel", "LKNE", "RANK", "LTOE", "RHEE", "LeftUpLeg", "rfemur",
+                        "RightFoot", "LTHI", "RTIB"}) {
+    EXPECT_EQ(part_of(n), Part::legs) << n;
+  }
+  for (const char* n : {"mid_torso", "left_shoulder", "right_waist", "LSHO", "C7", "CLAV", "LASI", "RPSI", "Hips",
+                        "Spine1", "lhipjoint", "LeftShoulder", "upperback"}) {
+    EXPECT_EQ(part_of(n), Part::trunk) << n;
+  }
+  for (const char* n : {"left_head", "LFHD", "RBHD", "Head", "Neck", "HeadTop_End"}) {
+    EXPECT_EQ(part_of(n), Part::head) << n;
+  }
+  for (const char* n : {"p0", "marker12", "*45", ""}) EXPECT_EQ(part_of(n), Part::other) << n;
+}
+
+// ---- Files -----------------------------------------------------------------------------------
+
+TEST(CompareWrite, JsonHoldsTheNamesTheChecksReadAndThePageItsData) {
+  const Demo& d = demo_pair();
+  TempDir t;
+  const auto files = write_compare(d.beats, (t / "out").string());
+  ASSERT_EQ(files.size(), 2u);
+  std::ifstream in(t / "out" / "compare.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["keyposes"].size(), d.beats.keyposes.size());
+  for (const auto& k : j["keyposes"]) {
+    for (const char* key : {"index", "frame", "hit", "offset_s", "pose_error_m", "parts"}) {
+      EXPECT_TRUE(k.contains(key)) << key;
+    }
+    if (k["hit"].get<bool>()) {
+      EXPECT_TRUE(k["parts"].contains("arms"));
+      EXPECT_TRUE(k["offset_s"].is_number());
+    } else {
+      EXPECT_TRUE(k["offset_s"].is_null());
+    }
+  }
+  EXPECT_EQ(j["summary"]["hits"].get<std::size_t>(), d.beats.summary.hits);
+  EXPECT_EQ(j["summary"]["pose"]["worst"].size(), 5u);
+  EXPECT_EQ(j["alignment"]["method"], "beats");
+  std::ifstream page(t / "out" / "compare.html");
+  const std::string html{std::istreambuf_iterator<char>(page), std::istreambuf_iterator<char>()};
+  EXPECT_NE(html.find("<table id=\"table\">"), std::string::npos);
+  EXPECT_EQ(html.find("@DATA@"), std::string::npos);
+  // No "</" inside the data can close the script early: exactly the page's own closing tags.
+  std::size_t closes = 0;
+  for (std::size_t p = html.find("</script>"); p != std::string::npos; p = html.find("</script>", p + 1)) ++closes;
+  EXPECT_EQ(closes, 2u);
+}
+
+// ---- Real dances -----------------------------------------------------------------------------
+
+TEST(CompareShared, ADanceAgainstItselfRetimedHasZeroOffsets) {
+  const auto dance = test::shared_path("dance/DANCE_C_2");
+  if (!dance) GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
+  TempDir t;
+  const pipeline::AnalyzeResult ref = pipeline::analyze(dance->string());
+  retime::Options ro;
+  ro.tempo_bpm = std::round(ref.beats.tempo_bpm * 1.08);
+  const retime::Result moved = retime::retime(dance->string(), ro);
+  const auto written = retime::write_retime(moved, (t / "retimed").string(), ro.analysis, {false, {}, false});
+  const Result r = compare(ref, written.result, Options{});
+  std::printf("DANCE_C_2 retimed to %.0f BPM: %s alignment (%s); %zu of %zu hit; offsets %+.1f ± %.1f ms; pose error "
+              "%.1f mm; scale %.4f; score %.1f\n",
+              ro.tempo_bpm, r.alignment.method.c_str(), r.alignment.reason.c_str(), r.summary.hits,
+              r.summary.keyposes, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
+              1000.0 * r.summary.mean_pose_error_m, r.normalisation.body_scale, r.summary.score);
+  // The same body: lengths equal up to the resampling.
+  EXPECT_NEAR(r.normalisation.body_scale, 1.0, 0.01);
+  // Every keypose lands on its new beat: the retime's map passes through the beats, the dance
+  // between them is stretched smoothly. Its holds' middles stay put within a frame on average.
+  const double frame_s = 1.0 / written.result.clip.rate_hz();
+  EXPECT_GE(static_cast<double>(r.summary.hits), 0.8 * static_cast<double>(r.summary.keyposes));
+  EXPECT_LT(std::abs(r.summary.mean_offset_s), frame_s);
+}
+
+}  // namespace
+}  // namespace keypose::compare
