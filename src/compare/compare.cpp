@@ -37,8 +37,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// the window, symmetric about its middle.
 constexpr double kHeadingHalfWindowS = 0.12;
 /// An edge's weight is 1 / (|ln(pace ratio)| + kPaceLogFloor)²: the floor keeps two sides of equal
-/// pace equal; a side whose pace is unknown (a small movement that never leaves by kFarStillM)
-/// counts as this unlike (a pace ratio of e^0.5 ≈ 1.6).
+/// pace equal; a side whose pace is unknown (its neighbouring keypose missed, or none) counts as
+/// this unlike (a pace ratio of e^0.5 ≈ 1.6).
 constexpr double kPaceLogFloor = 0.1;
 constexpr double kUnknownPaceLog = 0.5;
 /// Candidate shifts of OTHER's beats against REF's, beyond the one that pairs their first beats.
@@ -183,21 +183,14 @@ double rms_distance(const std::vector<double>& a, const std::vector<double>& b) 
   return std::sqrt(s / static_cast<double>(a.size() / 3));
 }
 
-// The still stretch around a pause: where the pose first moves kStillM and kFarStillM (RMS) away
-// from its middle's, on either side, fractional frames (linear between frames). A side that never
-// moves kStillM away within the search ends at the search's end; one that never moves kFarStillM
-// away has NaN there.
+// The still stretch around a pause: on either side, where the pose first moves kStillM (RMS) away
+// from the pose at its middle (linear between frames), fractional frames; a side that never does
+// within the search ends at the search's end.
 struct Still {
-  double left = 0.0, right = 0.0;          ///< kStillM crossings
-  double left_far = kNaN, right_far = kNaN;  ///< kFarStillM crossings
+  double left = 0.0, right = 0.0;
   double centre() const noexcept { return 0.5 * (left + right); }
   double width() const noexcept { return right - left; }
 };
-
-/// The second level of a still stretch's edge, m: how fast the pose leaves the hold on that side
-/// (the time from kStillM to this) tells a side whose transition runs at REF's pace from one that
-/// does not.
-constexpr double kFarStillM = 3.0 * kStillM;
 
 // Twice: from the seed, then from the middle found the first time.
 Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
@@ -207,31 +200,23 @@ Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
   for (int pass = 0; pass < 2; ++pass) {
     const auto s = static_cast<std::size_t>(std::clamp(std::lround(centre), 0L, static_cast<long>(body.frames()) - 1));
     const std::vector<double> still = body.mean_pose(s, 1);
-    auto edge = [&](int dir, double& near, double& far) {
+    auto edge = [&](int dir) {
       double previous = 0.0;
-      near = kNaN;
-      far = kNaN;
-      for (std::size_t step = 1; step <= 2 * max_half; ++step) {
+      for (std::size_t step = 1; step <= max_half; ++step) {
         const long g = static_cast<long>(s) + dir * static_cast<long>(step);
-        if (g < 0 || g >= static_cast<long>(body.frames())) break;
+        if (g < 0 || g >= static_cast<long>(body.frames())) return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
         body.pose(static_cast<std::size_t>(g), pose.data());
         const double d = rms_distance(pose, still);
-        if (!std::isfinite(d)) break;
-        const double base = static_cast<double>(step) - 1.0;
-        if (std::isnan(near) && d >= kStillM) near = base + (kStillM - previous) / (d - previous);
-        if (d >= kFarStillM) {
-          far = base + (kFarStillM - previous) / (d - previous);
-          break;
+        if (!std::isfinite(d)) return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
+        if (d >= kStillM) {
+          return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0 + (kStillM - previous) / (d - previous));
         }
         previous = d;
-        if (std::isnan(near) && step >= max_half) break;
       }
-      if (std::isnan(near)) near = static_cast<double>(max_half);
-      near = static_cast<double>(s) + dir * near;
-      if (!std::isnan(far)) far = static_cast<double>(s) + dir * far;
+      return static_cast<double>(s) + dir * static_cast<double>(max_half);
     };
-    edge(-1, out.left, out.left_far);
-    edge(1, out.right, out.right_far);
+    out.left = edge(-1);
+    out.right = edge(1);
     centre = out.centre();
   }
   return out;
@@ -809,6 +794,9 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   }
   const bool classes = !ref_vocabulary.empty() && ref_vocabulary.size() == kps.size();
 
+  // Pass 1: REF's holds, and OTHER's near the aligned times.
+  std::vector<Still> ref_still(kps.size());
+  std::vector<std::optional<Still>> other_still(kps.size());
   for (std::size_t i = 0; i < kps.size(); ++i) {
     const auto& kp = kps[i];
     KeyposeResult k;
@@ -826,15 +814,16 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       }
     }
     const Still rs = hold_edges(rb, seed, ref_half);
-    const double cr = rs.centre();
-    k.ref_time_s = song_time(ref, cr);
+    ref_still[i] = rs;
+    k.ref_time_s = song_time(ref, rs.centre());
     k.ref_still_s = rs.width() / ref.clip.rate_hz();
     k.ref_beat_offset_s = k.ref_time_s - (ref.audio.offset_s + kp.beat_s);
     k.aligned_s = al.other_at(k.ref_time_s);
+    out.keyposes.push_back(k);
+    KeyposeResult& kk = out.keyposes.back();
     const double expected = frame_at(other, k.aligned_s);
     if (expected < 0.0 || expected > static_cast<double>(other.clip.frames() - 1)) {
-      k.outside = true;
-      out.keyposes.push_back(std::move(k));
+      kk.outside = true;
       continue;
     }
     // OTHER's pause candidate nearest the aligned time, within the window.
@@ -847,34 +836,45 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
         found = &c;
       }
     }
-    if (found == nullptr) {
-      out.keyposes.push_back(std::move(k));
-      continue;
-    }
+    if (found == nullptr) continue;
     const Still os = hold_edges(ob, found->frame, other_half);
-    k.still_s = os.width() / other.clip.rate_hz();
-    // A pause candidate where OTHER does not stay still for a while is moving through: missed.
-    if (*k.still_s < kMinStillS) {
-      out.keyposes.push_back(std::move(k));
-      continue;
-    }
-    k.hit = true;
-    // The offset of each edge (OTHER's against REF's aligned), weighted by how alike the two
-    // transitions on that side leave the hold (docs/compare.md, "Timing").
+    kk.still_s = os.width() / other.clip.rate_hz();
+    // A pause where OTHER does not stay still for a good part of REF's hold is a slow-down while
+    // moving through: missed.
+    const double slope = al.other_at(k.ref_time_s + 0.5) - al.other_at(k.ref_time_s - 0.5);
+    if (*kk.still_s < std::max(kMinStillS, kMinStillShare * *k.ref_still_s * slope)) continue;
+    kk.hit = true;
+    other_still[i] = os;
+  }
+
+  // Pass 2: timing and pose of the hits.
+  for (std::size_t i = 0; i < kps.size(); ++i) {
+    KeyposeResult& k = out.keyposes[i];
+    if (!k.hit) continue;
+    const Still& rs = ref_still[i];
+    const Still& os = *other_still[i];
+    // The offset of each edge (OTHER's against REF's aligned), corrected for the pace of the
+    // transition on that side and weighted by how alike the paces are (docs/compare.md, "Timing").
     {
       double sum_w = 0.0, sum = 0.0;
       for (int side = 0; side < 2; ++side) {
         const double ref_near = side == 0 ? rs.left : rs.right;
-        const double ref_far = side == 0 ? rs.left_far : rs.right_far;
         const double other_near = side == 0 ? os.left : os.right;
-        const double other_far = side == 0 ? os.left_far : os.right_far;
         const double ref_edge = al.other_at(song_time(ref, ref_near));
         const double o = song_time(other, other_near) - ref_edge;
+        // The pace: the transition to the neighbouring keypose on this side, OTHER's over REF's
+        // (aligned). A transition danced at another pace leaves the hold sooner or later by
+        // kStillM: the side whose pace is most like REF's tells the hold's timing best.
         double unlike = kUnknownPaceLog;
-        if (!std::isnan(ref_far) && !std::isnan(other_far)) {
-          const double dr = std::abs(al.other_at(song_time(ref, ref_far)) - ref_edge);
-          const double dn = std::abs(song_time(other, other_far) - song_time(other, other_near));
-          if (dr > 0.0 && dn > 0.0) unlike = std::abs(std::log(dn / dr));
+        const std::size_t j = side == 0 ? i - 1 : i + 1;
+        if ((side == 0 ? i > 0 : i + 1 < kps.size()) && out.keyposes[j].hit) {
+          const Still& ref_next = ref_still[j];
+          const Still& other_next = *other_still[j];
+          const double tr = std::abs(ref_edge - al.other_at(song_time(ref, side == 0 ? ref_next.right : ref_next.left)));
+          const double to = std::abs(song_time(other, other_near) - song_time(other, side == 0 ? other_next.right : other_next.left));
+          if (tr > 0.0 && to > 0.0) {
+            unlike = std::abs(std::log(to / tr));
+          }
         }
         const double w = 1.0 / ((unlike + kPaceLogFloor) * (unlike + kPaceLogFloor));
         sum += w * o;
@@ -893,7 +893,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       k.beat_offset_s = -d;
     }
     // Poses: the mean over the hold's middle ± one frame.
-    const auto rf = static_cast<std::size_t>(std::clamp(std::lround(cr), 0L, static_cast<long>(ref.clip.frames()) - 1));
+    const auto rf =
+        static_cast<std::size_t>(std::clamp(std::lround(rs.centre()), 0L, static_cast<long>(ref.clip.frames()) - 1));
     const std::vector<double> pr = rb.mean_pose(rf, 1);
     const auto of = static_cast<std::size_t>(
         std::clamp(std::lround(os.centre()), 0L, static_cast<long>(other.clip.frames()) - 1));
@@ -927,7 +928,6 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     } else {
       out.warnings.push_back("keypose " + std::to_string(i) + ": a pose with gaps; its pose error is not measured");
     }
-    out.keyposes.push_back(std::move(k));
   }
 
   // Ranks: missed first (in order), then by pose error, largest first.

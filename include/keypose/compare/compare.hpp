@@ -55,6 +55,9 @@ inline constexpr double kHitWindowBeats = 0.4;
 /// OTHER's pause must stay within kStillM of its middle for this long to count as a hold, s: two
 /// frames at 25 Hz. Moving through a beat at speed stays that still for a frame or less.
 inline constexpr double kMinStillS = 0.08;
+/// … and for at least this share of REF's hold (its still stretch, aligned): the students' holds
+/// in the demo stay 0.77–1.3 times as long as the master's, moving through a beat 0.4 times.
+inline constexpr double kMinStillShare = 0.6;
 /// Fewer matched points than this: the skeletons are too different to compare.
 inline constexpr std::size_t kMinMatchedPoints = 4;
 /// A keypose's score: exp(−½ (offset / σ_t)²) · exp(−½ (pose error / σ_p)²) · 100, 0 when missed.
