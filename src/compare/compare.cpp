@@ -192,13 +192,29 @@ struct Still {
   double width() const noexcept { return right - left; }
 };
 
-// Twice: from the seed, then from the middle found the first time.
+/// Passes of hold_edges at most (each from the middle the last one found).
+constexpr int kStillPasses = 6;
+
+// From the seed, then from the middle found, until the middle stays on the frame it started from
+// (so that two searches from nearby seeds end alike), at most kStillPasses times.
 Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
   Still out;
   double centre = static_cast<double>(seed);
   std::vector<double> pose(body.points() * 3);
-  for (int pass = 0; pass < 2; ++pass) {
+  std::vector<long> visited;
+  std::vector<Still> found;
+  for (int pass = 0; pass < kStillPasses; ++pass) {
     const auto s = static_cast<std::size_t>(std::clamp(std::lround(centre), 0L, static_cast<long>(body.frames()) - 1));
+    if (const auto it = std::find(visited.begin(), visited.end(), static_cast<long>(s)); it != visited.end()) {
+      // A cycle: the stretch found from its lowest frame, whichever seed led into it.
+      const auto first = static_cast<std::size_t>(it - visited.begin());
+      std::size_t low = first;
+      for (std::size_t q = first; q < visited.size(); ++q) {
+        if (visited[q] < visited[low]) low = q;
+      }
+      return found[low];
+    }
+    visited.push_back(static_cast<long>(s));
     const std::vector<double> still = body.mean_pose(s, 1);
     auto edge = [&](int dir) {
       double previous = 0.0;
@@ -217,6 +233,7 @@ Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
     };
     out.left = edge(-1);
     out.right = edge(1);
+    found.push_back(out);
     centre = out.centre();
   }
   return out;
@@ -826,11 +843,13 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       kk.outside = true;
       continue;
     }
-    // OTHER's pause candidate nearest the aligned time, within the window.
+    // OTHER's pause candidate nearest where REF's seed candidate aligns, within the window (the
+    // same seed gives the same stretch: a dance against itself is measured exactly).
+    const double aligned_seed_s = al.other_at(song_time(ref, static_cast<double>(seed)));
     const pause::Candidate* found = nullptr;
     double nearest = window_s;
     for (const auto& c : cands) {
-      const double d = std::abs(song_time(other, static_cast<double>(c.frame)) - k.aligned_s);
+      const double d = std::abs(song_time(other, static_cast<double>(c.frame)) - aligned_seed_s);
       if (d <= nearest && other.clip.valid(c.frame)) {
         nearest = d;
         found = &c;
@@ -843,6 +862,20 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     // moving through: missed.
     const double slope = al.other_at(k.ref_time_s + 0.5) - al.other_at(k.ref_time_s - 0.5);
     if (*kk.still_s < std::max(kMinStillS, kMinStillShare * *k.ref_still_s * slope)) continue;
+    // It must be this keypose OTHER holds, not its neighbour's: its pose nearer REF's here than
+    // REF's at the keyposes before and after.
+    {
+      const auto of = static_cast<std::size_t>(
+          std::clamp(std::lround(os.centre()), 0L, static_cast<long>(other.clip.frames()) - 1));
+      const std::vector<double> po = ob.mean_pose(of, 1);
+      const double own = rms_distance(po, rb.mean_pose(kps[i].frame, 1));
+      bool other_keypose = false;
+      for (std::size_t j : {i - 1, i + 1}) {
+        if (j >= kps.size()) continue;  // i − 1 wraps for i = 0
+        if (rms_distance(po, rb.mean_pose(kps[j].frame, 1)) < own) other_keypose = true;
+      }
+      if (other_keypose) continue;
+    }
     kk.hit = true;
     other_still[i] = os;
   }

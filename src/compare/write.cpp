@@ -186,7 +186,7 @@ function draw() {
   g.clearRect(0, 0, cv.width, cv.height);
   const to = interp(C.alignment.ref_s, C.alignment.other_s, t);
   const panels = [[poseAt(ref, t), "REF", "#1f5fbf", 180], [poseAt(oth, to), "OTHER", "#d0501f", 540]];
-  const s = 0.17, base = 330;
+  const s = 0.17, base = 235;
   for (const [p, name, colour, cx] of panels) {
     g.fillStyle = "#444"; g.fillText(name, cx - 15, 20);
     if (!p) { g.fillText("(outside)", cx - 25, 200); continue; }

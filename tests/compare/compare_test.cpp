@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "keypose/audio/decode.hpp"
 #include "keypose/demo/synth.hpp"
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/motion/clip.hpp"
@@ -240,25 +241,21 @@ TEST(CompareBadInput, SkeletonsWithoutCommonNamesAreRefused) {
 
 TEST(CompareBadInput, ARefWithoutKeyposesIsRefused) {
   const Demo& d = demo_pair();
-  // The figure frozen in one pose but drifting slowly: no beat finds a pause candidate... every
-  // frame is a pause, so use a figure that never stops instead: each point on its own circle.
-  const auto spinning = analyse_changed(d, [](motion::RawMotion& raw) {
-    for (std::size_t f = 0; f < raw.frames; ++f) {
-      const double a = 2.0 * 3.141592653589793 * 1.3 * static_cast<double>(f) / raw.rate_hz;
-      for (std::size_t j = 0; j < raw.names.size(); ++j) {
-        double* p = &raw.positions[(f * raw.names.size() + j) * 3];
-        p[0] = 100.0 * std::cos(a + static_cast<double>(j)) + 5.0 * static_cast<double>(j);
-        p[1] = 100.0 + 5.0 * static_cast<double>(j);
-        p[2] = 100.0 * std::sin(a + static_cast<double>(j));
-      }
-    }
-  });
-  ASSERT_TRUE(spinning.keyposes.keyposes.empty()) << spinning.keyposes.keyposes.size() << " keyposes";
-  const std::string msg = test::input_error([&] { (void)compare(spinning, d.ref, Options{}); });
+  // The demo's dance on a silent song: no beats, so no keyposes.
+  TempDir t;
+  const std::string silence = (t / "silence.wav").string();
+  audio::write_wav(silence, std::vector<float>(static_cast<std::size_t>(2 * 44100 * 70), 0.0f), 2, 44100.0);
+  motion::RawMotion raw = io::read_dance_folder((d.dir / "input").string());
+  pipeline::AnalyzeOptions o;
+  o.audio_path = silence;
+  const auto silent = pipeline::analyze(motion::prepare(std::move(raw)), o);
+  ASSERT_TRUE(silent.keyposes.keyposes.empty()) << silent.keyposes.keyposes.size() << " keyposes";
+  const std::string msg = test::input_error([&] { (void)compare(silent, d.ref, Options{}); });
   EXPECT_NE(msg.find("has no keyposes"), std::string::npos) << msg;
-  // As OTHER it is compared: a warning, and nothing hit.
-  const Result r = compare(d.ref, spinning, Options{});
-  EXPECT_EQ(r.summary.hits, 0u);
+  EXPECT_NE(msg.find("0 beats"), std::string::npos) << msg;
+  // As OTHER it is compared (its pauses are there, its beats are not: DTW), with a warning.
+  const Result r = compare(d.ref, silent, Options{});
+  EXPECT_EQ(r.alignment.method, "dtw");
   bool warned = false;
   for (const auto& w : r.warnings) warned = warned || w.find("has no keyposes of its own") != std::string::npos;
   EXPECT_TRUE(warned);
@@ -307,6 +304,39 @@ TEST(CompareBadInput, MissingInputsAndBadOptionsAreNamed) {
   EXPECT_THROW(o.validate(), OptionError);
   EXPECT_THROW((void)parse_align_mode("beat"), OptionError);
   EXPECT_EQ(parse_align_mode("DTW"), AlignMode::dtw);
+}
+
+TEST(CompareCli, BadInputExitsTwoWithOneClearLineAndWritesNothing) {
+  TempDir t;
+  const auto run = test::run_cli("compare " + test::q(t / "nope") + " " + test::q(t / "nope2") + " --out " +
+                                 test::q(t / "out"));
+  EXPECT_EQ(run.exit_code, 2) << run.err;
+  EXPECT_NE(run.err.find("REF"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("no such file or folder"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(t / "out"));
+  const auto usage = test::run_cli("compare " + test::q(t / "a") + " " + test::q(t / "b") + " --out " +
+                                   test::q(t / "out") + " --align sideways");
+  EXPECT_EQ(usage.exit_code, 1) << usage.err;
+  EXPECT_NE(usage.err.find("--align"), std::string::npos) << usage.err;
+}
+
+TEST(CompareCli, TheDemoAgainstItsStudentWritesBothFiles) {
+  TempDir t;
+  const auto demo = test::run_cli("demo --out " + test::q(t / "d") + " --report none");
+  ASSERT_EQ(demo.exit_code, 0) << demo.err;
+  ASSERT_TRUE(fs::exists(t / "d" / "student" / "skeletons.json"));
+  std::ifstream tj(t / "d" / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(tj);
+  ASSERT_TRUE(truth.contains("student"));
+  EXPECT_EQ(truth["student"]["offsets_s"].size(), truth["keyposes"]["frames"].size());
+  EXPECT_EQ(truth["student"]["skipped"].size(), 2u);
+  EXPECT_EQ(truth["student"]["deviations"].size(), 3u);
+  const auto run = test::run_cli("compare " + test::q(t / "d") + " " + test::q(t / "d" / "student") + " --out " +
+                                 test::q(t / "c"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("aligned  by beats"), std::string::npos) << run.out;
+  EXPECT_TRUE(fs::exists(t / "c" / "compare.json"));
+  EXPECT_TRUE(fs::exists(t / "c" / "compare.html"));
 }
 
 // ---- Parts by name ---------------------------------------------------------------------------
