@@ -40,7 +40,7 @@ constexpr double kHeadingHalfWindowS = 0.12;
 /// pace equal; a side whose pace is unknown (its neighbouring keypose missed, or none) counts as
 /// this unlike (a pace ratio of e^0.5 ≈ 1.6).
 constexpr double kPaceLogFloor = 0.1;
-constexpr double kUnknownPaceLog = 0.5;
+constexpr double kUnknownPaceLog = 1.0;
 /// Candidate shifts of OTHER's beats against REF's, beyond the one that pairs their first beats.
 constexpr long kMaxBeatShift = 4;
 /// Two beat shifts whose pose costs differ by less than this are a tie (the smaller shift wins), m.
