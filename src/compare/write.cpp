@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <utility>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -124,17 +127,29 @@ json document(const Result& r) {
   };
 }
 
-// The poses for the page: every step-th frame, millimetres as integers.
-json poses_json(const std::vector<double>& poses_m, std::size_t points, double rate_hz, std::size_t& step) {
+// The poses for the page as a JSON array text: every step-th frame, millimetres as integers
+// (written directly: a 4-minute pair is ~400,000 numbers).
+std::string poses_text(const std::vector<double>& poses_m, std::size_t points, double rate_hz, std::size_t& step) {
   step = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(rate_hz / kPageRateHz)));
-  json out = json::array();
   const std::size_t frames = points ? poses_m.size() / (points * 3) : 0;
+  std::string out = "[";
+  out.reserve(frames / step * points * 3 * 5 + 2);
+  char buf[24];
+  bool first = true;
   for (std::size_t f = 0; f < frames; f += step) {
     for (std::size_t k = 0; k < points * 3; ++k) {
       const double v = poses_m[f * points * 3 + k];
-      out.push_back(std::isfinite(v) ? json(std::lround(1000.0 * v)) : json(nullptr));
+      if (!first) out += ',';
+      first = false;
+      if (std::isfinite(v)) {
+        const int n = std::snprintf(buf, sizeof buf, "%ld", std::lround(1000.0 * v));
+        out.append(buf, static_cast<std::size_t>(n));
+      } else {
+        out += "null";
+      }
     }
   }
+  out += ']';
   return out;
 }
 
@@ -243,15 +258,15 @@ std::string compare_json(const Result& result) { return document(result).dump(2)
 std::string compare_html(const Result& result) {
   const std::size_t points = result.normalisation.points.size();
   std::size_t rs = 1, os = 1;
+  const std::string ref_poses = poses_text(result.ref_poses_m, points, result.ref.rate_hz, rs);
+  const std::string other_poses = poses_text(result.other_poses_m, points, result.other.rate_hz, os);
   json data = {{"compare", document(result)}, {"points", points}};
-  data["ref"] = {{"rate", result.ref.rate_hz}, {"start", result.ref.song_start_s}};
-  data["ref"]["poses"] = poses_json(result.ref_poses_m, points, result.ref.rate_hz, rs);
-  data["ref"]["step"] = rs;
-  data["other"] = {{"rate", result.other.rate_hz}, {"start", result.other.song_start_s}};
-  data["other"]["poses"] = poses_json(result.other_poses_m, points, result.other.rate_hz, os);
-  data["other"]["step"] = os;
+  data["ref"] = {{"rate", result.ref.rate_hz}, {"start", result.ref.song_start_s}, {"step", rs}, {"poses", "@REF_POSES@"}};
+  data["other"] = {{"rate", result.other.rate_hz}, {"start", result.other.song_start_s}, {"step", os},
+                   {"poses", "@OTHER_POSES@"}};
   data["bones"] = result.bones;
   std::string text = data.dump();
+  // The poses are numbers only: spliced in after the escaping below has nothing to do in them.
   // Inside <script>: no "</" may end the element early.
   std::string safe;
   safe.reserve(text.size());
@@ -262,6 +277,11 @@ std::string compare_html(const Result& result) {
     } else {
       safe += text[i];
     }
+  }
+  for (const auto& [mark, poses] : {std::pair<const char*, const std::string*>{"\"@REF_POSES@\"", &ref_poses},
+                                    std::pair<const char*, const std::string*>{"\"@OTHER_POSES@\"", &other_poses}}) {
+    const auto p = safe.find(mark);
+    safe.replace(p, std::strlen(mark), *poses);
   }
   std::string page = kPage;
   const auto at = page.find("@DATA@");
