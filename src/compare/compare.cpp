@@ -505,6 +505,73 @@ std::vector<long> read_vocabulary(const fs::path& dir, std::vector<std::string>&
   return out;
 }
 
+
+// What compare needs of an analysis, from its result.json (docs/output.md): the beats, the pause
+// candidates, the keyposes, their evidence and the clock; the motion is read and prepared again
+// with the recorded options. False (analyse again) when result.json lacks a field or its motion no
+// longer has the frames it had.
+bool reuse_analysis(const std::string& dir, const std::string& motion, const pipeline::AnalyzeSettings& settings,
+                    pipeline::AnalyzeResult& r) {
+  std::ifstream in(fs::path(dir) / "result.json", std::ios::binary);
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return false;
+  try {
+    const auto& audio = doc.at("input").at("audio");
+    const double offset_s = audio.at("offset_s").get<double>();
+    const double rate_hz = doc.at("rate_hz").get<double>();
+    const auto frames = doc.at("frames").get<std::size_t>();
+    const pipeline::AnalyzeOptions o = settings.options();
+    o.validate();
+    motion::Clip clip = pipeline::load_motion(motion, o.read, o.prepare);
+    if (clip.frames() != frames) return false;
+    if (clip.rate_hz() != rate_hz || clip.audio_offset_s() != offset_s) {
+      clip = motion::restamped(std::move(clip), rate_hz, offset_s, clip.time_base().rule);
+    }
+    r.clip = std::move(clip);
+    r.audio.path = audio.value("path", std::string());
+    r.audio.offset_s = offset_s;
+    r.beats.tempo_bpm = doc.value("tempo_bpm", 0.0);
+    for (const auto& b : doc.at("beats_s")) {
+      r.beats_motion_s.push_back(b.get<double>());
+      r.beats.beats_s.push_back(b.get<double>() + offset_s);
+    }
+    for (const auto& c : doc.at("candidates")) {
+      pause::Candidate cand;
+      cand.frame = c.at("frame").get<std::size_t>();
+      cand.time_s = c.at("time_s").get<double>();
+      if (cand.frame >= frames) return false;
+      r.pauses.candidates.push_back(cand);
+    }
+    for (const auto& k : doc.at("keyposes")) {
+      keypose::Keypose kp;
+      kp.frame = k.at("frame").get<std::size_t>();
+      kp.time_s = k.at("time_s").get<double>();
+      kp.beat_s = k.at("beat_s").get<double>();
+      if (kp.frame >= frames) return false;
+      for (const auto& f : k.at("candidate_frames")) {
+        const auto frame = f.get<std::size_t>();
+        const auto it = std::lower_bound(r.pauses.candidates.begin(), r.pauses.candidates.end(), frame,
+                                         [](const pause::Candidate& c, std::size_t x) { return c.frame < x; });
+        if (it != r.pauses.candidates.end() && it->frame == frame) {
+          kp.candidates.push_back(static_cast<std::size_t>(it - r.pauses.candidates.begin()));
+        }
+      }
+      r.keyposes.keyposes.push_back(std::move(kp));
+    }
+    const auto& ev = doc.at("keypose_evidence");
+    r.evidence.locked = ev.at("locked").get<bool>();
+    r.evidence.p_value = ev.at("p_value").get<double>();
+    for (const auto& w : doc.value("warnings", nlohmann::json::array())) {
+      if (w.is_string()) r.warnings.push_back(w.get<std::string>());
+    }
+  } catch (const nlohmann::json::exception&) {
+    r = pipeline::AnalyzeResult{};
+    return false;
+  }
+  return true;
+}
+
 Loaded load(const std::string& input, const pipeline::AnalyzeSettings& given, const char* which) {
   Loaded out;
   std::error_code ec;
@@ -513,8 +580,14 @@ Loaded load(const std::string& input, const pipeline::AnalyzeSettings& given, co
   std::string motion = input;
   pipeline::AnalyzeSettings settings = given;
   if (pipeline::detail::is_analysis_folder(input)) {
-    settings = pipeline::detail::settings_of_analysis(input, motion, out.warnings);
-    out.vocabulary = read_vocabulary(input, out.warnings);
+    try {
+      settings = pipeline::detail::settings_of_analysis(input, motion, out.warnings);
+      out.vocabulary = read_vocabulary(input, out.warnings);
+      // The analysis as recorded: only the motion is read again.
+      if (reuse_analysis(input, motion, settings, out.result)) return out;
+    } catch (const InputError& e) {
+      throw InputError(std::string(which) + ": " + e.what());
+    }
   }
   try {
     const pipeline::AnalyzeOptions base = settings.options();

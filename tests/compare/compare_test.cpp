@@ -18,6 +18,7 @@
 #include "keypose/io/dance_folder.hpp"
 #include "keypose/motion/clip.hpp"
 #include "keypose/pipeline/analyze.hpp"
+#include "keypose/report/write.hpp"
 #include "keypose/retime/retime.hpp"
 #include "keypose/retime/write.hpp"
 #include "support/test_data.hpp"
@@ -208,6 +209,39 @@ TEST(CompareDemoStudent, ItselfWithNoiseShowsTheNoiseLevel) {
   std::printf("noise %.0f mm: pose error %.1f mm mean, offsets %+.1f ± %.1f ms, score %.1f\n", 1000.0 * kNoiseM,
               1000.0 * r.summary.mean_pose_error_m, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
               r.summary.score);
+}
+
+TEST(CompareDemoStudent, AnAnalysisFolderIsReusedAndGivesWhatItsMotionGives) {
+  const Demo& d = demo_pair();
+  TempDir t;
+  // REF as an analysis folder (result.json read, its motion read again) and as its dance folder.
+  const pipeline::AnalyzeResult analysed = pipeline::analyze((d.dir / "input").string());
+  report::write_analysis(analysed, (t / "ref").string(), {}, {false, {}, false});
+  const Result from_folder = compare((t / "ref").string(), (d.dir / "student").string(), Options{});
+  const Result from_motion = compare((d.dir / "input").string(), (d.dir / "student").string(), Options{});
+  ASSERT_EQ(from_folder.keyposes.size(), from_motion.keyposes.size());
+  for (std::size_t i = 0; i < from_folder.keyposes.size(); ++i) {
+    const auto& a = from_folder.keyposes[i];
+    const auto& b = from_motion.keyposes[i];
+    EXPECT_EQ(a.frame, b.frame);
+    EXPECT_EQ(a.hit, b.hit) << i;
+    if (a.hit && b.hit) {
+      // result.json stores its numbers in the shortest form that reads back exactly.
+      EXPECT_DOUBLE_EQ(*a.offset_s, *b.offset_s) << i;
+      EXPECT_DOUBLE_EQ(*a.pose_error_m, *b.pose_error_m) << i;
+    }
+  }
+  EXPECT_EQ(from_folder.alignment.method, from_motion.alignment.method);
+  // A moved motion is named.
+  TempDir t2;
+  fs::copy(d.dir / "input", t2 / "input", fs::copy_options::recursive);
+  const pipeline::AnalyzeResult moved = pipeline::analyze((t2 / "input").string());
+  report::write_analysis(moved, (t2 / "ref").string(), {}, {false, {}, false});
+  fs::remove_all(t2 / "input");
+  const std::string msg =
+      test::input_error([&] { (void)compare((t2 / "ref").string(), (d.dir / "student").string(), Options{}); });
+  EXPECT_NE(msg.find("REF"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
 }
 
 // ---- Bad input -------------------------------------------------------------------------------
