@@ -884,8 +884,23 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   }
   const bool classes = !ref_vocabulary.empty() && ref_vocabulary.size() == kps.size();
 
-  // Pass 1: REF's holds, and OTHER's near the aligned times.
+  // REF's holds: each one's still stretch, from its pause candidate nearest the keypose.
   std::vector<Still> ref_still(kps.size());
+  std::vector<std::size_t> ref_seed(kps.size());
+  for (std::size_t i = 0; i < kps.size(); ++i) {
+    std::size_t seed = kps[i].frame;
+    long best = std::numeric_limits<long>::max();
+    for (std::size_t c : kps[i].candidates) {
+      const long d = std::abs(static_cast<long>(ref.pauses.candidates[c].frame) - static_cast<long>(kps[i].frame));
+      if (d < best) {
+        best = d;
+        seed = ref.pauses.candidates[c].frame;
+      }
+    }
+    ref_seed[i] = seed;
+    ref_still[i] = hold_edges(rb, seed, ref_half);
+  }
+  // Pass 1: OTHER's holds near the aligned times.
   std::vector<std::optional<Still>> other_still(kps.size());
   for (std::size_t i = 0; i < kps.size(); ++i) {
     const auto& kp = kps[i];
@@ -893,18 +908,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     k.index = i;
     k.frame = kp.frame;
     if (classes) k.vocabulary_class = ref_vocabulary[i];
-    // REF's own hold, from its pause candidate nearest the keypose.
-    std::size_t seed = kp.frame;
-    long best = std::numeric_limits<long>::max();
-    for (std::size_t c : kp.candidates) {
-      const long d = std::abs(static_cast<long>(ref.pauses.candidates[c].frame) - static_cast<long>(kp.frame));
-      if (d < best) {
-        best = d;
-        seed = ref.pauses.candidates[c].frame;
-      }
-    }
-    const Still rs = hold_edges(rb, seed, ref_half);
-    ref_still[i] = rs;
+    const std::size_t seed = ref_seed[i];
+    const Still& rs = ref_still[i];
     k.ref_time_s = song_time(ref, rs.centre());
     k.ref_still_s = rs.width() / ref.clip.rate_hz();
     k.ref_beat_offset_s = k.ref_time_s - (ref.audio.offset_s + kp.beat_s);
@@ -934,18 +939,24 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     // A pause where OTHER does not stay still for a good part of REF's hold is a slow-down while
     // moving through: missed.
     const double slope = al.other_at(k.ref_time_s + 0.5) - al.other_at(k.ref_time_s - 0.5);
-    if (*kk.still_s < std::max(kMinStillS, kMinStillShare * *k.ref_still_s * slope)) continue;
+    const double ref_width_s = *k.ref_still_s * slope;
+    if (*kk.still_s < std::max(kMinStillShare * ref_width_s, std::min(kMinStillS, ref_width_s))) continue;
     // It must be this keypose OTHER holds, not its neighbour's: its pose nearer REF's here than
     // REF's at the keyposes before and after.
     {
       const auto of = static_cast<std::size_t>(
           std::clamp(std::lround(os.centre()), 0L, static_cast<long>(other.clip.frames()) - 1));
       const std::vector<double> po = ob.mean_pose(of, 1);
-      const double own = rms_distance(po, rb.mean_pose(kps[i].frame, 1));
+      auto ref_pose = [&](std::size_t j) {
+        return rb.mean_pose(static_cast<std::size_t>(std::clamp(std::lround(ref_still[j].centre()), 0L,
+                                                                static_cast<long>(ref.clip.frames()) - 1)),
+                            1);
+      };
+      const double own = rms_distance(po, ref_pose(i));
       bool other_keypose = false;
       for (std::size_t j : {i - 1, i + 1}) {
         if (j >= kps.size()) continue;  // i − 1 wraps for i = 0
-        if (rms_distance(po, rb.mean_pose(kps[j].frame, 1)) < own) other_keypose = true;
+        if (rms_distance(po, ref_pose(j)) < own) other_keypose = true;
       }
       if (other_keypose) continue;
     }

@@ -430,6 +430,23 @@ TEST(CompareWrite, JsonHoldsTheNamesTheChecksReadAndThePageItsData) {
 
 // ---- Real dances -----------------------------------------------------------------------------
 
+TEST(CompareShared, ADanceAgainstItselfIsExactEvenWhereItHoldsBriefly) {
+  const auto dance = test::shared_path("dance/DANCE_C_2");
+  if (!dance) GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
+  const pipeline::AnalyzeResult ref = pipeline::analyze(dance->string());
+  const Result r = compare(ref, ref, Options{});
+  // Not beat-locked (a real take whose pauses do not follow the beat beyond chance): DTW, which
+  // on the same motion is the diagonal.
+  EXPECT_EQ(r.alignment.method, "dtw") << r.alignment.reason;
+  EXPECT_EQ(r.summary.hits, r.summary.keyposes);
+  for (const auto& k : r.keyposes) {
+    ASSERT_TRUE(k.hit) << k.index << " still " << k.still_s.value_or(-1) << " s";
+    EXPECT_EQ(*k.offset_s, 0.0) << k.index;
+    EXPECT_EQ(*k.pose_error_m, 0.0) << k.index;
+  }
+  EXPECT_DOUBLE_EQ(r.summary.score, 100.0);
+}
+
 TEST(CompareShared, ADanceAgainstItselfRetimedHasZeroOffsets) {
   const auto dance = test::shared_path("dance/DANCE_C_2");
   if (!dance) GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";

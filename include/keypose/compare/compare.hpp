@@ -52,8 +52,9 @@ inline constexpr double kStillM = 0.04;
 /// aligned time: more than the ±120 ms a student is early or late at 116 BPM (0.23 beat), less
 /// than half a beat, so that the next keypose's pause is never taken for this one's.
 inline constexpr double kHitWindowBeats = 0.4;
-/// OTHER's pause must stay within kStillM of its middle for this long to count as a hold, s: two
-/// frames at 25 Hz. Moving through a beat at speed stays that still for a frame or less.
+/// OTHER's pause must stay within kStillM of its middle for this long to count as a hold, s (or as
+/// long as REF's, when REF's is shorter): two frames at 25 Hz. Moving through a beat at speed
+/// stays that still for a frame or less.
 inline constexpr double kMinStillS = 0.08;
 /// … and for at least this share of REF's hold (its still stretch, aligned): the students' holds
 /// in the demo stay 0.77–1.3 times as long as the master's, moving through a beat 0.4 times.
