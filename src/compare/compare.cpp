@@ -38,7 +38,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kHeadingHalfWindowS = 0.12;
 /// An edge's weight is 1 / (|ln(pace ratio)| + kPaceLogFloor)²: the floor keeps two sides of equal
 /// pace equal; a side whose pace is unknown (its neighbouring keypose missed, or none) counts as
-/// this unlike (a pace ratio of e^0.5 ≈ 1.6).
+/// this unlike (a pace ratio of e ≈ 2.7: that transition is not the one REF danced).
 constexpr double kPaceLogFloor = 0.1;
 constexpr double kUnknownPaceLog = 1.0;
 /// Candidate shifts of OTHER's beats against REF's, beyond the one that pairs their first beats.
