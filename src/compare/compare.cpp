@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -65,7 +65,8 @@ std::string lower(std::string_view s) {
 }
 
 bool has(const std::string& s, std::initializer_list<const char*> words) {
-  return std::any_of(words.begin(), words.end(), [&](const char* w) { return s.find(w) != std::string::npos; });
+  return std::any_of(words.begin(), words.end(),
+                     [&](const char* w) { return s.find(w) != std::string::npos; });
 }
 
 double median(std::vector<double> v) {
@@ -204,8 +205,10 @@ Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
   std::vector<long> visited;
   std::vector<Still> found;
   for (int pass = 0; pass < kStillPasses; ++pass) {
-    const auto s = static_cast<std::size_t>(std::clamp(std::lround(centre), 0L, static_cast<long>(body.frames()) - 1));
-    if (const auto it = std::find(visited.begin(), visited.end(), static_cast<long>(s)); it != visited.end()) {
+    const auto s = static_cast<std::size_t>(
+        std::clamp(std::lround(centre), 0L, static_cast<long>(body.frames()) - 1));
+    if (const auto it = std::find(visited.begin(), visited.end(), static_cast<long>(s));
+        it != visited.end()) {
       // A cycle: the stretch found from its lowest frame, whichever seed led into it.
       const auto first = static_cast<std::size_t>(it - visited.begin());
       std::size_t low = first;
@@ -220,12 +223,15 @@ Still hold_edges(const Body& body, std::size_t seed, std::size_t max_half) {
       double previous = 0.0;
       for (std::size_t step = 1; step <= max_half; ++step) {
         const long g = static_cast<long>(s) + dir * static_cast<long>(step);
-        if (g < 0 || g >= static_cast<long>(body.frames())) return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
+        if (g < 0 || g >= static_cast<long>(body.frames()))
+          return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
         body.pose(static_cast<std::size_t>(g), pose.data());
         const double d = rms_distance(pose, still);
-        if (!std::isfinite(d)) return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
+        if (!std::isfinite(d))
+          return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0);
         if (d >= kStillM) {
-          return static_cast<double>(s) + dir * (static_cast<double>(step) - 1.0 + (kStillM - previous) / (d - previous));
+          return static_cast<double>(s) +
+                 dir * (static_cast<double>(step) - 1.0 + (kStillM - previous) / (d - previous));
         }
         previous = d;
       }
@@ -264,13 +270,14 @@ double frame_at(const pipeline::AnalyzeResult& r, double song_s) {
 
 double beat_period_s(const pipeline::AnalyzeResult& r) {
   std::vector<double> d;
-  for (std::size_t i = 1; i < r.beats.beats_s.size(); ++i) d.push_back(r.beats.beats_s[i] - r.beats.beats_s[i - 1]);
+  for (std::size_t i = 1; i < r.beats.beats_s.size(); ++i)
+    d.push_back(r.beats.beats_s[i] - r.beats.beats_s[i - 1]);
   return median(d);
 }
 
 // Knots pairing REF beat j with OTHER beat j + shift, both inside or near their motions.
-bool beat_knots(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, long shift,
-                Alignment& a) {
+bool beat_knots(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+                long shift, Alignment& a) {
   a.ref_s.clear();
   a.other_s.clear();
   const auto& br = ref.beats.beats_s;
@@ -286,8 +293,8 @@ bool beat_knots(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResul
 
 // Pose cost of an alignment: the median over (sampled) REF keyposes of the RMS distance between
 // REF's pose and OTHER's at the aligned time; +∞ when none falls inside OTHER.
-double alignment_cost(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, const Body& rb,
-                      const Body& ob, const Alignment& a) {
+double alignment_cost(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+                      const Body& rb, const Body& ob, const Alignment& a) {
   const auto& kps = ref.keyposes.keyposes;
   const std::size_t step = std::max<std::size_t>(1, kps.size() / kShiftSampleKeyposes);
   std::vector<double> d;
@@ -303,12 +310,14 @@ double alignment_cost(const pipeline::AnalyzeResult& ref, const pipeline::Analyz
 
 std::size_t first_beat_in_motion(const pipeline::AnalyzeResult& r) {
   const auto& b = r.beats.beats_s;
-  return static_cast<std::size_t>(std::lower_bound(b.begin(), b.end(), r.audio.offset_s) - b.begin());
+  return static_cast<std::size_t>(std::lower_bound(b.begin(), b.end(), r.audio.offset_s) -
+                                  b.begin());
 }
 
-Alignment align_beats(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, const Body& rb,
-                      const Body& ob) {
-  const long base = static_cast<long>(first_beat_in_motion(other)) - static_cast<long>(first_beat_in_motion(ref));
+Alignment align_beats(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+                      const Body& rb, const Body& ob) {
+  const long base =
+      static_cast<long>(first_beat_in_motion(other)) - static_cast<long>(first_beat_in_motion(ref));
   Alignment best;
   double best_cost = std::numeric_limits<double>::infinity();
   long best_delta = 0;
@@ -318,8 +327,9 @@ Alignment align_beats(const pipeline::AnalyzeResult& ref, const pipeline::Analyz
     a.beat_shift = base + delta;
     if (!beat_knots(ref, other, a.beat_shift, a)) continue;
     const double cost = alignment_cost(ref, other, rb, ob, a);
-    const bool better = best.ref_s.empty() || cost < best_cost - kBeatShiftTieM ||
-                        (std::abs(cost - best_cost) <= kBeatShiftTieM && std::abs(delta) < std::abs(best_delta));
+    const bool better =
+        best.ref_s.empty() || cost < best_cost - kBeatShiftTieM ||
+        (std::abs(cost - best_cost) <= kBeatShiftTieM && std::abs(delta) < std::abs(best_delta));
     if (better) {
       best = std::move(a);
       best_cost = cost;
@@ -327,8 +337,9 @@ Alignment align_beats(const pipeline::AnalyzeResult& ref, const pipeline::Analyz
     }
   }
   if (best.ref_s.empty()) {
-    throw InputError("compare: the beats of REF and OTHER do not overlap (" + std::to_string(ref.beats.beats_s.size()) +
-                     " and " + std::to_string(other.beats.beats_s.size()) + " beats): use --align dtw");
+    throw InputError("compare: the beats of REF and OTHER do not overlap (" +
+                     std::to_string(ref.beats.beats_s.size()) + " and " +
+                     std::to_string(other.beats.beats_s.size()) + " beats): use --align dtw");
   }
   return best;
 }
@@ -341,19 +352,24 @@ Eigen::MatrixXd keypose_basis(const pipeline::AnalyzeResult& ref, const Body& rb
   Eigen::MatrixXd x(static_cast<Eigen::Index>(kps.size()), n);
   for (std::size_t i = 0; i < kps.size(); ++i) {
     const std::vector<double> p = rb.pose(kps[i].frame);
-    for (Eigen::Index k = 0; k < n; ++k) x(static_cast<Eigen::Index>(i), k) = std::isfinite(p[static_cast<std::size_t>(k)]) ? p[static_cast<std::size_t>(k)] : 0.0;
+    for (Eigen::Index k = 0; k < n; ++k)
+      x(static_cast<Eigen::Index>(i), k) =
+          std::isfinite(p[static_cast<std::size_t>(k)]) ? p[static_cast<std::size_t>(k)] : 0.0;
   }
   mean = x.colwise().mean().transpose();
   const Eigen::MatrixXd centred = x.rowwise() - mean.transpose();
   const Eigen::MatrixXd cov = centred.transpose() * centred;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
   const auto d = static_cast<Eigen::Index>(std::min<std::size_t>(dim, static_cast<std::size_t>(n)));
-  return eig.eigenvectors().rightCols(d);  // ascending eigenvalues: the last columns are the largest
+  return eig.eigenvectors().rightCols(
+      d);  // ascending eigenvalues: the last columns are the largest
 }
 
-std::vector<Eigen::VectorXd> trajectory(const Body& body, const Eigen::MatrixXd& basis, const Eigen::VectorXd& mean,
-                                        double rate_hz, std::vector<std::size_t>& frames) {
-  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(body.rate_hz() / rate_hz)));
+std::vector<Eigen::VectorXd> trajectory(const Body& body, const Eigen::MatrixXd& basis,
+                                        const Eigen::VectorXd& mean, double rate_hz,
+                                        std::vector<std::size_t>& frames) {
+  const std::size_t step =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(body.rate_hz() / rate_hz)));
   std::vector<Eigen::VectorXd> out;
   Eigen::VectorXd last = Eigen::VectorXd::Zero(basis.cols());
   std::vector<double> p(body.points() * 3);
@@ -367,8 +383,8 @@ std::vector<Eigen::VectorXd> trajectory(const Body& body, const Eigen::MatrixXd&
   return out;
 }
 
-Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, const Body& rb,
-                    const Body& ob, const Options& options) {
+Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+                    const Body& rb, const Body& ob, const Options& options) {
   Eigen::VectorXd mean;
   const Eigen::MatrixXd basis = keypose_basis(ref, rb, options.dtw_dim, mean);
   std::vector<std::size_t> rf, of;
@@ -376,14 +392,16 @@ Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeR
   const auto b = trajectory(ob, basis, mean, options.dtw_rate_hz, of);
   const std::size_t n = a.size();
   const std::size_t m = b.size();
-  if (n < 2 || m < 2) throw InputError("compare: a dance of fewer than two DTW samples cannot be aligned");
+  if (n < 2 || m < 2)
+    throw InputError("compare: a dance of fewer than two DTW samples cannot be aligned");
   // Sakoe–Chiba band about the diagonal from (0, 0) to (n − 1, m − 1).
   const auto w = static_cast<long>(std::ceil(options.dtw_band_s * options.dtw_rate_hz)) + 1;
   const long width = 2 * w + 1;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<double> cost(n * static_cast<std::size_t>(width), kInf);
   auto centre = [&](std::size_t i) {
-    return static_cast<long>(std::lround(static_cast<double>(i) * static_cast<double>(m - 1) / static_cast<double>(n - 1)));
+    return static_cast<long>(std::lround(static_cast<double>(i) * static_cast<double>(m - 1) /
+                                         static_cast<double>(n - 1)));
   };
   auto cell = [&](std::size_t i, long j) -> double* {
     const long off = j - centre(i) + w;
@@ -391,7 +409,8 @@ Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeR
     return &cost[i * static_cast<std::size_t>(width) + static_cast<std::size_t>(off)];
   };
   for (std::size_t i = 0; i < n; ++i) {
-    for (long j = std::max(0L, centre(i) - w); j <= std::min(static_cast<long>(m) - 1, centre(i) + w); ++j) {
+    for (long j = std::max(0L, centre(i) - w);
+         j <= std::min(static_cast<long>(m) - 1, centre(i) + w); ++j) {
       const double d = (a[i] - b[static_cast<std::size_t>(j)]).norm();
       double prev = (i == 0 && j == 0) ? 0.0 : kInf;
       if (i > 0) {
@@ -402,7 +421,8 @@ Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeR
       *cell(i, j) = d + prev;
     }
   }
-  if (cell(n - 1, static_cast<long>(m) - 1) == nullptr || !std::isfinite(*cell(n - 1, static_cast<long>(m) - 1))) {
+  if (cell(n - 1, static_cast<long>(m) - 1) == nullptr ||
+      !std::isfinite(*cell(n - 1, static_cast<long>(m) - 1))) {
     throw InputError("compare: DTW found no path within its band (--dtw-band-s)");
   }
   // Back from the end: per REF sample, the mean OTHER sample on the path.
@@ -416,21 +436,38 @@ Alignment align_dtw(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeR
     double best = kInf;
     int move = 0;
     if (i > 0 && j > 0) {
-      if (const double* c = cell(i - 1, j - 1); c && *c < best) { best = *c; move = 0; }
+      if (const double* c = cell(i - 1, j - 1); c && *c < best) {
+        best = *c;
+        move = 0;
+      }
     }
     if (i > 0) {
-      if (const double* c = cell(i - 1, j); c && *c < best) { best = *c; move = 1; }
+      if (const double* c = cell(i - 1, j); c && *c < best) {
+        best = *c;
+        move = 1;
+      }
     }
     if (j > 0) {
-      if (const double* c = cell(i, j - 1); c && *c < best) { best = *c; move = 2; }
+      if (const double* c = cell(i, j - 1); c && *c < best) {
+        best = *c;
+        move = 2;
+      }
     }
-    if (move == 0) { --i; --j; } else if (move == 1) { --i; } else { --j; }
+    if (move == 0) {
+      --i;
+      --j;
+    } else if (move == 1) {
+      --i;
+    } else {
+      --j;
+    }
   }
   // Song times, smoothed over ± kDtwSmoothHalfS, made strictly increasing.
   std::vector<double> rt(n), ot(n);
   for (std::size_t k = 0; k < n; ++k) {
     rt[k] = song_time(ref, static_cast<double>(rf[k]));
-    ot[k] = song_time(other, static_cast<double>(of[static_cast<std::size_t>(std::lround(sum[k] / count[k]))]));
+    ot[k] = song_time(
+        other, static_cast<double>(of[static_cast<std::size_t>(std::lround(sum[k] / count[k]))]));
   }
   const auto half = static_cast<std::size_t>(std::lround(kDtwSmoothHalfS * options.dtw_rate_hz));
   Alignment out;
@@ -456,7 +493,8 @@ struct Lengths {
   std::vector<double> ref, other;
 };
 
-double end_distance(std::span<const double> p, std::size_t a1, std::size_t b1, std::size_t a2, std::size_t b2) {
+double end_distance(std::span<const double> p, std::size_t a1, std::size_t b1, std::size_t a2,
+                    std::size_t b2) {
   double d = 0.0;
   for (std::size_t k = 0; k < 3; ++k) {
     const double u = 0.5 * (p[a1 * 3 + k] + p[b1 * 3 + k]);
@@ -468,7 +506,8 @@ double end_distance(std::span<const double> p, std::size_t a1, std::size_t b1, s
 
 // The median length over (sampled) valid frames of a segment between two ends, each the midpoint
 // of two points.
-double median_length(const motion::Clip& clip, std::size_t a1, std::size_t b1, std::size_t a2, std::size_t b2) {
+double median_length(const motion::Clip& clip, std::size_t a1, std::size_t b1, std::size_t a2,
+                     std::size_t b2) {
   const std::size_t step = std::max<std::size_t>(1, clip.frames() / kScaleSampleFrames);
   std::vector<double> d;
   for (std::size_t f = 0; f < clip.frames(); f += step) {
@@ -497,7 +536,8 @@ std::vector<long> read_vocabulary(const fs::path& dir, std::vector<std::string>&
   if (!v.is_object() || !v.contains("sequence") || !v["sequence"].is_array()) return out;
   for (const auto& c : v["sequence"]) {
     if (!c.is_number_integer()) {
-      warnings.push_back((dir / "result.json").string() + ": vocabulary.sequence holds a non-integer; classes not shown");
+      warnings.push_back((dir / "result.json").string() +
+                         ": vocabulary.sequence holds a non-integer; classes not shown");
       return {};
     }
     out.push_back(c.get<long>());
@@ -505,13 +545,12 @@ std::vector<long> read_vocabulary(const fs::path& dir, std::vector<std::string>&
   return out;
 }
 
-
 // What compare needs of an analysis, from its result.json (docs/output.md): the beats, the pause
 // candidates, the keyposes, their evidence and the clock; the motion is read and prepared again
 // with the recorded options. False (analyse again) when result.json lacks a field or its motion no
 // longer has the frames it had.
-bool reuse_analysis(const std::string& dir, const std::string& motion, const pipeline::AnalyzeSettings& settings,
-                    pipeline::AnalyzeResult& r) {
+bool reuse_analysis(const std::string& dir, const std::string& motion,
+                    const pipeline::AnalyzeSettings& settings, pipeline::AnalyzeResult& r) {
   std::ifstream in(fs::path(dir) / "result.json", std::ios::binary);
   const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   const nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
@@ -551,8 +590,9 @@ bool reuse_analysis(const std::string& dir, const std::string& motion, const pip
       if (kp.frame >= frames) return false;
       for (const auto& f : k.at("candidate_frames")) {
         const auto frame = f.get<std::size_t>();
-        const auto it = std::lower_bound(r.pauses.candidates.begin(), r.pauses.candidates.end(), frame,
-                                         [](const pause::Candidate& c, std::size_t x) { return c.frame < x; });
+        const auto it =
+            std::lower_bound(r.pauses.candidates.begin(), r.pauses.candidates.end(), frame,
+                             [](const pause::Candidate& c, std::size_t x) { return c.frame < x; });
         if (it != r.pauses.candidates.end() && it->frame == frame) {
           kp.candidates.push_back(static_cast<std::size_t>(it - r.pauses.candidates.begin()));
         }
@@ -576,7 +616,8 @@ Loaded load(const std::string& input, const pipeline::AnalyzeSettings& given, co
   Loaded out;
   std::error_code ec;
   if (input.empty()) throw InputError(std::string("compare: ") + which + ": an empty path");
-  if (!fs::exists(input, ec)) throw InputError(std::string(which) + " " + input + ": no such file or folder");
+  if (!fs::exists(input, ec))
+    throw InputError(std::string(which) + " " + input + ": no such file or folder");
   std::string motion = input;
   pipeline::AnalyzeSettings settings = given;
   if (pipeline::detail::is_analysis_folder(input)) {
@@ -618,7 +659,8 @@ Side side_of(const std::string& input, const pipeline::AnalyzeResult& r) {
   return s;
 }
 
-std::optional<std::size_t> index_of(const std::vector<std::string>& names, const std::string& name) {
+std::optional<std::size_t> index_of(const std::vector<std::string>& names,
+                                    const std::string& name) {
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end()) return std::nullopt;
   return static_cast<std::size_t>(it - names.begin());
@@ -630,39 +672,50 @@ std::optional<std::size_t> index_of(const std::vector<std::string>& names, const
 
 const char* to_string(Part part) noexcept {
   switch (part) {
-    case Part::arms: return "arms";
-    case Part::legs: return "legs";
-    case Part::trunk: return "trunk";
-    case Part::head: return "head";
-    case Part::other: break;
+    case Part::arms:
+      return "arms";
+    case Part::legs:
+      return "legs";
+    case Part::trunk:
+      return "trunk";
+    case Part::head:
+      return "head";
+    case Part::other:
+      break;
   }
   return "other";
 }
 
 Part part_of(std::string_view point_name) {
   std::string n = lower(point_name);
-  if (const auto colon = n.rfind(':'); colon != std::string::npos) n = n.substr(colon + 1);  // vsk:LFHD
-  if (has(n, {"shoulder", "clavicle", "collar", "hip", "pelvis", "waist", "torso", "spine", "chest", "thorax",
-              "abdomen", "sternum", "back", "root", "sacrum"})) {
+  if (const auto colon = n.rfind(':'); colon != std::string::npos)
+    n = n.substr(colon + 1);  // vsk:LFHD
+  if (has(n, {"shoulder", "clavicle", "collar", "hip", "pelvis", "waist", "torso", "spine", "chest",
+              "thorax", "abdomen", "sternum", "back", "root", "sacrum"})) {
     return Part::trunk;
   }
-  if (has(n, {"forearm", "elbow", "wrist", "hand", "finger", "thumb", "humerus", "radius", "ulna", "arm"})) {
+  if (has(n, {"forearm", "elbow", "wrist", "hand", "finger", "thumb", "humerus", "radius", "ulna",
+              "arm"})) {
     return Part::arms;
   }
-  if (has(n, {"head", "skull", "neck", "nose", "eye", "ear", "face", "chin", "jaw"})) return Part::head;
-  if (has(n, {"knee", "ankle", "heel", "toe", "foot", "feet", "leg", "thigh", "shin", "femur", "tibia", "calf",
-              "fibula"})) {
+  if (has(n, {"head", "skull", "neck", "nose", "eye", "ear", "face", "chin", "jaw"}))
+    return Part::head;
+  if (has(n, {"knee", "ankle", "heel", "toe", "foot", "feet", "leg", "thigh", "shin", "femur",
+              "tibia", "calf", "fibula"})) {
     return Part::legs;
   }
   // Marker codes (Vicon Plug-in Gait and kin): a side letter, then a code.
   std::string code = n;
-  code.erase(std::remove_if(code.begin(), code.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }),
+  code.erase(std::remove_if(code.begin(), code.end(),
+                            [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }),
              code.end());
-  if (code == "c7" || code == "t10" || code == "clav" || code == "strn" || code == "sacr") return Part::trunk;
+  if (code == "c7" || code == "t10" || code == "clav" || code == "strn" || code == "sacr")
+    return Part::trunk;
   if (code.size() >= 3 && (code[0] == 'l' || code[0] == 'r')) {
     const std::string c = code.substr(1);
     auto starts = [&](std::initializer_list<const char*> codes) {
-      return std::any_of(codes.begin(), codes.end(), [&](const char* k) { return c.rfind(k, 0) == 0; });
+      return std::any_of(codes.begin(), codes.end(),
+                         [&](const char* k) { return c.rfind(k, 0) == 0; });
     };
     if (starts({"fhd", "bhd", "hd"})) return Part::head;
     if (starts({"elb", "wr", "fin", "upa", "frm", "hnd", "thm", "uar", "far"})) return Part::arms;
@@ -674,9 +727,12 @@ Part part_of(std::string_view point_name) {
 
 const char* to_string(AlignMode mode) noexcept {
   switch (mode) {
-    case AlignMode::beats: return "beats";
-    case AlignMode::dtw: return "dtw";
-    case AlignMode::automatic: break;
+    case AlignMode::beats:
+      return "beats";
+    case AlignMode::dtw:
+      return "dtw";
+    case AlignMode::automatic:
+      break;
   }
   return "auto";
 }
@@ -691,23 +747,29 @@ AlignMode parse_align_mode(std::string_view text) {
 
 void Options::validate() const {
   if (!(std::isfinite(dtw_rate_hz) && dtw_rate_hz >= 2.0 && dtw_rate_hz <= 50.0)) {
-    throw OptionError("--dtw-rate-hz: must be from 2 to 50 Hz, got " + ::keypose::detail::to_text(dtw_rate_hz));
+    throw OptionError("--dtw-rate-hz: must be from 2 to 50 Hz, got " +
+                      ::keypose::detail::to_text(dtw_rate_hz));
   }
   if (!(std::isfinite(dtw_band_s) && dtw_band_s >= 1.0 && dtw_band_s <= 120.0)) {
-    throw OptionError("--dtw-band-s: must be from 1 to 120 s, got " + ::keypose::detail::to_text(dtw_band_s));
+    throw OptionError("--dtw-band-s: must be from 1 to 120 s, got " +
+                      ::keypose::detail::to_text(dtw_band_s));
   }
   if (dtw_dim < 1 || dtw_dim > 32) {
     throw OptionError("--dtw-dim: must be from 1 to 32, got " + std::to_string(dtw_dim));
   }
 }
 
-double Alignment::other_at(double ref_time_s) const { return interpolate(ref_s, other_s, ref_time_s); }
-double Alignment::ref_at(double other_time_s) const { return interpolate(other_s, ref_s, other_time_s); }
+double Alignment::other_at(double ref_time_s) const {
+  return interpolate(ref_s, other_s, ref_time_s);
+}
+double Alignment::ref_at(double other_time_s) const {
+  return interpolate(other_s, ref_s, other_time_s);
+}
 
 // ---- compare() ---------------------------------------------------------------------------------
 
-Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, const Options& options,
-               const std::vector<long>& ref_vocabulary) {
+Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+               const Options& options, const std::vector<long>& ref_vocabulary) {
   options.validate();
   Result out;
   out.ref = side_of(ref.clip.source(), ref);
@@ -745,12 +807,14 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   if (norm.points.size() < kMinMatchedPoints) {
     throw InputError("compare: REF and OTHER share " + std::to_string(norm.points.size()) +
                      " point names (at least " + std::to_string(kMinMatchedPoints) +
-                     " are needed): different skeletons? REF has " + list_names(rn) + "; OTHER has " + list_names(on));
+                     " are needed): different skeletons? REF has " + list_names(rn) +
+                     "; OTHER has " + list_names(on));
   }
   if (!norm.dropped_ref.empty() || !norm.dropped_other.empty()) {
-    out.warnings.push_back("points matched by name: " + std::to_string(norm.points.size()) + " compared; dropped " +
-                           std::to_string(norm.dropped_ref.size()) + " of REF's (" + list_names(norm.dropped_ref) +
-                           ") and " + std::to_string(norm.dropped_other.size()) + " of OTHER's (" +
+    out.warnings.push_back("points matched by name: " + std::to_string(norm.points.size()) +
+                           " compared; dropped " + std::to_string(norm.dropped_ref.size()) +
+                           " of REF's (" + list_names(norm.dropped_ref) + ") and " +
+                           std::to_string(norm.dropped_other.size()) + " of OTHER's (" +
                            list_names(norm.dropped_other) + ")");
   }
 
@@ -770,7 +834,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     rc = ri;
     oc = oi;
     norm.root = {"centroid of the matched points"};
-    out.warnings.push_back("OTHER lacks REF's body-centre points: the root is the centroid of the matched points");
+    out.warnings.push_back(
+        "OTHER lacks REF's body-centre points: the root is the centroid of the matched points");
   }
   // Heading: REF's pair, else OTHER's, by name.
   std::optional<std::array<std::size_t, 2>> rh, oh;
@@ -786,13 +851,16 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   if (!rh) {
     if (const auto& p = other.clip.heading_pair()) pair_by_names(on[(*p)[0]], on[(*p)[1]]);
   }
-  if (!rh) out.warnings.push_back("no heading pair both dances have: the dancers' facing is not normalised");
+  if (!rh)
+    out.warnings.push_back(
+        "no heading pair both dances have: the dancers' facing is not normalised");
 
   // Body scale: REF / OTHER lengths of REF's bones between matched points, else of point pairs.
   std::vector<double> ratios;
   auto matched = [&](std::size_t j) { return index_of(norm.points, rn[j]); };
   for (const auto& bone : ref.clip.bones()) {
-    const auto a1 = matched(bone.from.a), b1 = matched(bone.from.b), a2 = matched(bone.to.a), b2 = matched(bone.to.b);
+    const auto a1 = matched(bone.from.a), b1 = matched(bone.from.b), a2 = matched(bone.to.a),
+               b2 = matched(bone.to.b);
     if (!a1 || !b1 || !a2 || !b2) continue;
     out.bones.push_back({*a1, *b1, *a2, *b2});
     const double lr = median_length(ref.clip, ri[*a1], ri[*b1], ri[*a2], ri[*b2]);
@@ -808,7 +876,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       for (std::size_t b = a + 1; b < ri.size(); ++b) {
         const double lr = median_length(ref.clip, ri[a], ri[a], ri[b], ri[b]);
         const double lo = median_length(other.clip, oi[a], oi[a], oi[b], oi[b]);
-        if (std::isfinite(lr) && std::isfinite(lo) && lr > 0.0 && lo > 0.0) ratios.push_back(lr / lo);
+        if (std::isfinite(lr) && std::isfinite(lo) && lr > 0.0 && lo > 0.0)
+          ratios.push_back(lr / lo);
       }
     }
   }
@@ -824,17 +893,19 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
                                std::max(out.ref.duration_s, out.other.duration_s);
   if (overlap_share < kShortShare) {
     const bool other_short = out.other.duration_s < out.ref.duration_s;
-    out.warnings.push_back(std::string(other_short ? "OTHER" : "REF") + " is much shorter than " +
-                           (other_short ? "REF" : "OTHER") + " (" + ::keypose::detail::to_text(out.other.duration_s) +
-                           " s against " + ::keypose::detail::to_text(out.ref.duration_s) +
-                           " s): only the keyposes that fall inside both are compared; the rest are missed (outside)");
+    out.warnings.push_back(
+        std::string(other_short ? "OTHER" : "REF") + " is much shorter than " +
+        (other_short ? "REF" : "OTHER") + " (" + ::keypose::detail::to_text(out.other.duration_s) +
+        " s against " + ::keypose::detail::to_text(out.ref.duration_s) +
+        " s): only the keyposes that fall inside both are compared; the rest are missed (outside)");
   }
 
   // Alignment.
   const bool both_beats = ref.beats.beats_s.size() >= 2 && other.beats.beats_s.size() >= 2;
   const bool both_locked = ref.evidence.locked && other.evidence.locked;
   Alignment& al = out.alignment;
-  if (options.align == AlignMode::beats || (options.align == AlignMode::automatic && both_locked && both_beats)) {
+  if (options.align == AlignMode::beats ||
+      (options.align == AlignMode::automatic && both_locked && both_beats)) {
     if (!both_beats) {
       throw InputError("compare: --align beats needs two beats in each dance (REF " +
                        std::to_string(ref.beats.beats_s.size()) + ", OTHER " +
@@ -851,14 +922,20 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     if (options.align == AlignMode::dtw) {
       al.reason = "asked for (--align dtw)";
     } else {
-      al.reason = std::string(!both_beats ? "a dance without beats" : "") +
-                  (both_beats ? std::string(ref.evidence.locked ? "" : "REF's keyposes are not beat-locked (p = " +
-                                                                         ::keypose::detail::to_text(ref.evidence.p_value) + ")") +
-                                    (ref.evidence.locked || other.evidence.locked ? "" : "; ") +
-                                    (other.evidence.locked ? "" : "OTHER's keyposes are not beat-locked (p = " +
-                                                                      ::keypose::detail::to_text(other.evidence.p_value) + ")")
-                              : "") +
-                  ": the pose trajectories are aligned instead (DTW in REF's keypose basis)";
+      al.reason =
+          std::string(!both_beats ? "a dance without beats" : "") +
+          (both_beats
+               ? std::string(ref.evidence.locked
+                                 ? ""
+                                 : "REF's keyposes are not beat-locked (p = " +
+                                       ::keypose::detail::to_text(ref.evidence.p_value) + ")") +
+                     (ref.evidence.locked || other.evidence.locked ? "" : "; ") +
+                     (other.evidence.locked
+                          ? ""
+                          : "OTHER's keyposes are not beat-locked (p = " +
+                                ::keypose::detail::to_text(other.evidence.p_value) + ")")
+               : "") +
+          ": the pose trajectories are aligned instead (DTW in REF's keypose basis)";
     }
   }
 
@@ -867,20 +944,25 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   const double other_period_s = [&] {
     const double p = beat_period_s(other);
     if (std::isfinite(p)) return p;
-    const double slope = (al.other_s.back() - al.other_s.front()) / (al.ref_s.back() - al.ref_s.front());
+    const double slope =
+        (al.other_s.back() - al.other_s.front()) / (al.ref_s.back() - al.ref_s.front());
     return std::isfinite(ref_period_s) ? ref_period_s * slope : 0.5;
   }();
-  // A hold's edges are looked for up to a beat away: the neighbouring holds are a beat or more away.
-  const auto ref_half = static_cast<std::size_t>(std::max(1L, std::lround(ref_period_s * ref.clip.rate_hz())));
-  const auto other_half = static_cast<std::size_t>(std::max(1L, std::lround(other_period_s * other.clip.rate_hz())));
+  // A hold's edges are looked for up to a beat away: the neighbouring holds are a beat or more
+  // away.
+  const auto ref_half =
+      static_cast<std::size_t>(std::max(1L, std::lround(ref_period_s * ref.clip.rate_hz())));
+  const auto other_half =
+      static_cast<std::size_t>(std::max(1L, std::lround(other_period_s * other.clip.rate_hz())));
   const double window_s = kHitWindowBeats * other_period_s;
   std::vector<Part> part(norm.points.size());
   for (std::size_t j = 0; j < part.size(); ++j) part[j] = part_of(norm.points[j]);
   const auto& cands = other.pauses.candidates;
   const auto& obeats = other.beats.beats_s;
   if (!ref_vocabulary.empty() && ref_vocabulary.size() != kps.size()) {
-    out.warnings.push_back("REF's vocabulary.sequence has " + std::to_string(ref_vocabulary.size()) +
-                           " classes for " + std::to_string(kps.size()) + " keyposes: classes not shown");
+    out.warnings.push_back("REF's vocabulary.sequence has " +
+                           std::to_string(ref_vocabulary.size()) + " classes for " +
+                           std::to_string(kps.size()) + " keyposes: classes not shown");
   }
   const bool classes = !ref_vocabulary.empty() && ref_vocabulary.size() == kps.size();
 
@@ -891,7 +973,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     std::size_t seed = kps[i].frame;
     long best = std::numeric_limits<long>::max();
     for (std::size_t c : kps[i].candidates) {
-      const long d = std::abs(static_cast<long>(ref.pauses.candidates[c].frame) - static_cast<long>(kps[i].frame));
+      const long d = std::abs(static_cast<long>(ref.pauses.candidates[c].frame) -
+                              static_cast<long>(kps[i].frame));
       if (d < best) {
         best = d;
         seed = ref.pauses.candidates[c].frame;
@@ -940,7 +1023,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     // moving through: missed.
     const double slope = al.other_at(k.ref_time_s + 0.5) - al.other_at(k.ref_time_s - 0.5);
     const double ref_width_s = *k.ref_still_s * slope;
-    if (*kk.still_s < std::max(kMinStillShare * ref_width_s, std::min(kMinStillS, ref_width_s))) continue;
+    if (*kk.still_s < std::max(kMinStillShare * ref_width_s, std::min(kMinStillS, ref_width_s)))
+      continue;
     // It must be this keypose OTHER holds, not its neighbour's: its pose nearer REF's here than
     // REF's at the keyposes before and after.
     {
@@ -948,9 +1032,10 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
           std::clamp(std::lround(os.centre()), 0L, static_cast<long>(other.clip.frames()) - 1));
       const std::vector<double> po = ob.mean_pose(of, 1);
       auto ref_pose = [&](std::size_t j) {
-        return rb.mean_pose(static_cast<std::size_t>(std::clamp(std::lround(ref_still[j].centre()), 0L,
-                                                                static_cast<long>(ref.clip.frames()) - 1)),
-                            1);
+        return rb.mean_pose(
+            static_cast<std::size_t>(std::clamp(std::lround(ref_still[j].centre()), 0L,
+                                                static_cast<long>(ref.clip.frames()) - 1)),
+            1);
       };
       const double own = rms_distance(po, ref_pose(i));
       bool other_keypose = false;
@@ -987,8 +1072,11 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
         if ((side == 0 ? i > 0 : i + 1 < kps.size()) && out.keyposes[j].hit) {
           const Still& ref_next = ref_still[j];
           const Still& other_next = *other_still[j];
-          const double tr = std::abs(ref_edge - al.other_at(song_time(ref, side == 0 ? ref_next.right : ref_next.left)));
-          const double to = std::abs(song_time(other, other_near) - song_time(other, side == 0 ? other_next.right : other_next.left));
+          const double tr = std::abs(
+              ref_edge - al.other_at(song_time(ref, side == 0 ? ref_next.right : ref_next.left)));
+          const double to =
+              std::abs(song_time(other, other_near) -
+                       song_time(other, side == 0 ? other_next.right : other_next.left));
           if (tr > 0.0 && to > 0.0) {
             unlike = std::abs(std::log(to / tr));
           }
@@ -1000,18 +1088,20 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       k.offset_s = sum / sum_w;
     }
     k.other_time_s = *k.offset_s + k.aligned_s;
-    k.other_frame = static_cast<std::size_t>(
-        std::clamp(std::lround(frame_at(other, *k.other_time_s)), 0L, static_cast<long>(other.clip.frames()) - 1));
+    k.other_frame =
+        static_cast<std::size_t>(std::clamp(std::lround(frame_at(other, *k.other_time_s)), 0L,
+                                            static_cast<long>(other.clip.frames()) - 1));
     if (!obeats.empty()) {
       const auto it = std::lower_bound(obeats.begin(), obeats.end(), *k.other_time_s);
       double d = std::numeric_limits<double>::infinity();
       if (it != obeats.end()) d = *it - *k.other_time_s;
-      if (it != obeats.begin() && std::abs(*(it - 1) - *k.other_time_s) < std::abs(d)) d = *(it - 1) - *k.other_time_s;
+      if (it != obeats.begin() && std::abs(*(it - 1) - *k.other_time_s) < std::abs(d))
+        d = *(it - 1) - *k.other_time_s;
       k.beat_offset_s = -d;
     }
     // Poses: the mean over the hold's middle ± one frame.
-    const auto rf =
-        static_cast<std::size_t>(std::clamp(std::lround(rs.centre()), 0L, static_cast<long>(ref.clip.frames()) - 1));
+    const auto rf = static_cast<std::size_t>(
+        std::clamp(std::lround(rs.centre()), 0L, static_cast<long>(ref.clip.frames()) - 1));
     const std::vector<double> pr = rb.mean_pose(rf, 1);
     const auto of = static_cast<std::size_t>(
         std::clamp(std::lround(os.centre()), 0L, static_cast<long>(other.clip.frames()) - 1));
@@ -1021,7 +1111,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     double total = 0.0;
     for (std::size_t j = 0; j < part.size(); ++j) {
       double d2 = 0.0;
-      for (std::size_t c = 0; c < 3; ++c) d2 += (pr[j * 3 + c] - po[j * 3 + c]) * (pr[j * 3 + c] - po[j * 3 + c]);
+      for (std::size_t c = 0; c < 3; ++c)
+        d2 += (pr[j * 3 + c] - po[j * 3 + c]) * (pr[j * 3 + c] - po[j * 3 + c]);
       total += d2;
       sum[static_cast<std::size_t>(part[j])] += d2;
       ++count[static_cast<std::size_t>(part[j])];
@@ -1043,7 +1134,8 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
       const double zp = err / kScorePoseSigmaM;
       k.score = 100.0 * std::exp(-0.5 * zt * zt) * std::exp(-0.5 * zp * zp);
     } else {
-      out.warnings.push_back("keypose " + std::to_string(i) + ": a pose with gaps; its pose error is not measured");
+      out.warnings.push_back("keypose " + std::to_string(i) +
+                             ": a pose with gaps; its pose error is not measured");
     }
   }
 
@@ -1101,24 +1193,32 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     s.part_mean_m.push_back(m);
   }
   for (std::size_t r = 0; r < order.size() && s.worst.size() < 5; ++r) {
-    if (out.keyposes[order[r]].hit && out.keyposes[order[r]].pose_error_m) s.worst.push_back(order[r]);
+    if (out.keyposes[order[r]].hit && out.keyposes[order[r]].pose_error_m)
+      s.worst.push_back(order[r]);
   }
   s.score = s.keyposes ? score / static_cast<double>(s.keyposes) : 0.0;
-  s.grade = s.score >= 90.0 ? "excellent" : s.score >= 75.0 ? "good" : s.score >= 50.0 ? "fair" : "needs work";
+  s.grade = s.score >= 90.0   ? "excellent"
+            : s.score >= 75.0 ? "good"
+            : s.score >= 50.0 ? "fair"
+                              : "needs work";
 
   // For the page.
   out.ref_poses_m.resize(ref.clip.frames() * rb.points() * 3);
-  for (std::size_t f = 0; f < ref.clip.frames(); ++f) rb.pose(f, out.ref_poses_m.data() + f * rb.points() * 3);
+  for (std::size_t f = 0; f < ref.clip.frames(); ++f)
+    rb.pose(f, out.ref_poses_m.data() + f * rb.points() * 3);
   out.other_poses_m.resize(other.clip.frames() * ob.points() * 3);
-  for (std::size_t f = 0; f < other.clip.frames(); ++f) ob.pose(f, out.other_poses_m.data() + f * ob.points() * 3);
+  for (std::size_t f = 0; f < other.clip.frames(); ++f)
+    ob.pose(f, out.other_poses_m.data() + f * ob.points() * 3);
   return out;
 }
 
 Result compare(const std::string& ref, const std::string& other, const Options& options) {
   options.validate();
   // Both analyses at once: each is mostly its song's decoding and the motion's preparation.
-  auto ref_job = std::async(std::launch::async, [&] { return load(ref, options.ref_analysis, "REF"); });
-  auto other_job = std::async(std::launch::async, [&] { return load(other, options.other_analysis, "OTHER"); });
+  auto ref_job =
+      std::async(std::launch::async, [&] { return load(ref, options.ref_analysis, "REF"); });
+  auto other_job =
+      std::async(std::launch::async, [&] { return load(other, options.other_analysis, "OTHER"); });
   Loaded r = ref_job.get();
   Loaded o = other_job.get();
   Result out = compare(r.result, o.result, options, r.vocabulary);

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <utility>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "keypose/compare/compare.hpp"
@@ -31,10 +31,18 @@ json opt(const std::optional<T>& v) {
 }
 
 json side_json(const Side& s) {
-  return {{"input", s.input},         {"motion", s.motion},           {"song", s.song},
-          {"duration_s", s.duration_s}, {"song_start_s", s.song_start_s}, {"rate_hz", s.rate_hz},
-          {"frames", s.frames},       {"points", s.points},           {"keyposes", s.keyposes},
-          {"tempo_bpm", num(s.tempo_bpm)}, {"beat_locked", s.beat_locked}, {"beat_lock_p", num(s.beat_lock_p)}};
+  return {{"input", s.input},
+          {"motion", s.motion},
+          {"song", s.song},
+          {"duration_s", s.duration_s},
+          {"song_start_s", s.song_start_s},
+          {"rate_hz", s.rate_hz},
+          {"frames", s.frames},
+          {"points", s.points},
+          {"keyposes", s.keyposes},
+          {"tempo_bpm", num(s.tempo_bpm)},
+          {"beat_locked", s.beat_locked},
+          {"beat_lock_p", num(s.beat_lock_p)}};
 }
 
 json parts_json(const std::vector<PartError>& parts) {
@@ -77,16 +85,19 @@ json document(const Result& r) {
   }
   json part_means = json::object();
   for (std::size_t p = 0; p < s.part_mean_m.size(); ++p) {
-    if (std::isfinite(s.part_mean_m[p])) part_means[to_string(static_cast<Part>(p))] = s.part_mean_m[p];
+    if (std::isfinite(s.part_mean_m[p]))
+      part_means[to_string(static_cast<Part>(p))] = s.part_mean_m[p];
   }
   char text[512];
-  std::snprintf(text, sizeof text,
-                "%zu of %zu keyposes hit; on average %.0f ms %s (spread %.0f ms); pose off by %.0f mm on "
-                "average; score %.0f / 100 (%s)",
-                s.hits, s.keyposes, std::isfinite(s.mean_offset_s) ? 1000.0 * std::abs(s.mean_offset_s) : 0.0,
-                std::isfinite(s.mean_offset_s) && s.mean_offset_s < 0.0 ? "early" : "late",
-                std::isfinite(s.sd_offset_s) ? 1000.0 * s.sd_offset_s : 0.0,
-                std::isfinite(s.mean_pose_error_m) ? 1000.0 * s.mean_pose_error_m : 0.0, s.score, s.grade.c_str());
+  std::snprintf(
+      text, sizeof text,
+      "%zu of %zu keyposes hit; on average %.0f ms %s (spread %.0f ms); pose off by %.0f mm on "
+      "average; score %.0f / 100 (%s)",
+      s.hits, s.keyposes, std::isfinite(s.mean_offset_s) ? 1000.0 * std::abs(s.mean_offset_s) : 0.0,
+      std::isfinite(s.mean_offset_s) && s.mean_offset_s < 0.0 ? "early" : "late",
+      std::isfinite(s.sd_offset_s) ? 1000.0 * s.sd_offset_s : 0.0,
+      std::isfinite(s.mean_pose_error_m) ? 1000.0 * s.mean_pose_error_m : 0.0, s.score,
+      s.grade.c_str());
   const Normalisation& n = r.normalisation;
   const Alignment& a = r.alignment;
   return {
@@ -101,17 +112,22 @@ json document(const Result& r) {
         {"body_scale", n.body_scale},
         {"scale_from", n.scale_from},
         {"scale_lengths", n.scale_lengths},
-        {"what", "points matched by name; each pose moved to its body centre (root), turned so that the "
-                 "heading pair's line is the x axis (heading), OTHER's lengths multiplied by body_scale "
-                 "(the median ratio of REF's to OTHER's bone lengths)"}}},
+        {"what",
+         "points matched by name; each pose moved to its body centre (root), turned so that the "
+         "heading pair's line is the x axis (heading), OTHER's lengths multiplied by body_scale "
+         "(the median ratio of REF's to OTHER's bone lengths)"}}},
       {"alignment",
-       {{"method", a.method}, {"reason", a.reason}, {"beat_shift", a.beat_shift}, {"ref_s", a.ref_s},
+       {{"method", a.method},
+        {"reason", a.reason},
+        {"beat_shift", a.beat_shift},
+        {"ref_s", a.ref_s},
         {"other_s", a.other_s}}},
       {"keyposes", std::move(kps)},
       {"summary",
        {{"keyposes", s.keyposes},
         {"hits", s.hits},
-        {"hit_share", s.keyposes ? static_cast<double>(s.hits) / static_cast<double>(s.keyposes) : 0.0},
+        {"hit_share",
+         s.keyposes ? static_cast<double>(s.hits) / static_cast<double>(s.keyposes) : 0.0},
         {"missed", s.missed},
         {"timing",
          {{"mean_offset_s", num(s.mean_offset_s)},
@@ -119,7 +135,8 @@ json document(const Result& r) {
           {"mean_abs_offset_s", num(s.mean_abs_offset_s)},
           {"mean_beat_offset_s", num(s.mean_beat_offset_s)},
           {"sd_beat_offset_s", num(s.sd_beat_offset_s)}}},
-        {"pose", {{"mean_error_m", num(s.mean_pose_error_m)}, {"parts_m", part_means}, {"worst", worst}}},
+        {"pose",
+         {{"mean_error_m", num(s.mean_pose_error_m)}, {"parts_m", part_means}, {"worst", worst}}},
         {"score", s.score},
         {"grade", s.grade},
         {"text", text}}},
@@ -129,7 +146,8 @@ json document(const Result& r) {
 
 // The poses for the page as a JSON array text: every step-th frame, millimetres as integers
 // (written directly: a 4-minute pair is ~400,000 numbers).
-std::string poses_text(const std::vector<double>& poses_m, std::size_t points, double rate_hz, std::size_t& step) {
+std::string poses_text(const std::vector<double>& poses_m, std::size_t points, double rate_hz,
+                       std::size_t& step) {
   step = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(rate_hz / kPageRateHz)));
   const std::size_t frames = points ? poses_m.size() / (points * 3) : 0;
   std::string out = "[";
@@ -259,10 +277,16 @@ std::string compare_html(const Result& result) {
   const std::size_t points = result.normalisation.points.size();
   std::size_t rs = 1, os = 1;
   const std::string ref_poses = poses_text(result.ref_poses_m, points, result.ref.rate_hz, rs);
-  const std::string other_poses = poses_text(result.other_poses_m, points, result.other.rate_hz, os);
+  const std::string other_poses =
+      poses_text(result.other_poses_m, points, result.other.rate_hz, os);
   json data = {{"compare", document(result)}, {"points", points}};
-  data["ref"] = {{"rate", result.ref.rate_hz}, {"start", result.ref.song_start_s}, {"step", rs}, {"poses", "@REF_POSES@"}};
-  data["other"] = {{"rate", result.other.rate_hz}, {"start", result.other.song_start_s}, {"step", os},
+  data["ref"] = {{"rate", result.ref.rate_hz},
+                 {"start", result.ref.song_start_s},
+                 {"step", rs},
+                 {"poses", "@REF_POSES@"}};
+  data["other"] = {{"rate", result.other.rate_hz},
+                   {"start", result.other.song_start_s},
+                   {"step", os},
                    {"poses", "@OTHER_POSES@"}};
   data["bones"] = result.bones;
   std::string text = data.dump();
@@ -278,8 +302,9 @@ std::string compare_html(const Result& result) {
       safe += text[i];
     }
   }
-  for (const auto& [mark, poses] : {std::pair<const char*, const std::string*>{"\"@REF_POSES@\"", &ref_poses},
-                                    std::pair<const char*, const std::string*>{"\"@OTHER_POSES@\"", &other_poses}}) {
+  for (const auto& [mark, poses] :
+       {std::pair<const char*, const std::string*>{"\"@REF_POSES@\"", &ref_poses},
+        std::pair<const char*, const std::string*>{"\"@OTHER_POSES@\"", &other_poses}}) {
     const auto p = safe.find(mark);
     safe.replace(p, std::strlen(mark), *poses);
   }
@@ -291,7 +316,8 @@ std::string compare_html(const Result& result) {
 
 std::vector<std::string> write_compare(const Result& result, const std::string& out_dir) {
   if (out_dir.empty()) throw InputError("--out: an empty folder name (an unset shell variable?)");
-  return report::write_files(out_dir, {{"compare.json", compare_json(result)}, {"compare.html", compare_html(result)}});
+  return report::write_files(
+      out_dir, {{"compare.json", compare_json(result)}, {"compare.html", compare_html(result)}});
 }
 
 }  // namespace keypose::compare

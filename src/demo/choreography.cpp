@@ -139,7 +139,8 @@ Choreography::Choreography(double tempo_bpm, double motion_start_s, double motio
   }
   for (const Hold& h : holds_) {
     const auto& skipped = variation_.skipped_beats;
-    if (std::find(skipped.begin(), skipped.end(), h.beat) == skipped.end()) pose_holds_.push_back(h);
+    if (std::find(skipped.begin(), skipped.end(), h.beat) == skipped.end())
+      pose_holds_.push_back(h);
   }
 
   const auto& poses = choreography_poses();
@@ -225,8 +226,9 @@ BodyState Choreography::at(double song_s) const {
   BodyState state;
 
   // The last hold that has begun at song_s.
-  auto it = std::upper_bound(pose_holds_.begin(), pose_holds_.end(), song_s,
-                             [this](double t, const Hold& h) { return t < h.time_s - hold_half_s_; });
+  auto it =
+      std::upper_bound(pose_holds_.begin(), pose_holds_.end(), song_s,
+                       [this](double t, const Hold& h) { return t < h.time_s - hold_half_s_; });
   if (it == pose_holds_.begin()) {
     state.pose = held_pose(pose_holds_.front().beat);
   } else {
@@ -238,7 +240,8 @@ BodyState Choreography::at(double song_s) const {
       const Hold& next = *it;
       const double start = prev.time_s + hold_half_s_;
       const double end = next.time_s - hold_half_s_;
-      state.pose = blend(from, held_pose(next.beat), minimum_jerk((song_s - start) / (end - start)));
+      state.pose =
+          blend(from, held_pose(next.beat), minimum_jerk((song_s - start) / (end - start)));
     }
   }
 

@@ -67,7 +67,6 @@ void check_range(const char* name, double value, double lo, double hi) {
   }
 }
 
-
 // Where and how big the figure is: its body scaled about the body centre, its floor turned about
 // the vertical and moved.
 struct Placement {
@@ -120,10 +119,11 @@ std::vector<double> render_motion(const detail::Choreography& choreo, const Demo
   return world_cm;
 }
 
-
 // The song: the intro, the dance, a tail.
-void write_song(const std::string& path, const DemoOptions& options, double offset_s, std::size_t frames) {
-  const double song_s = offset_s + static_cast<double>(frames) / options.motion_rate_hz + kSongTailS;
+void write_song(const std::string& path, const DemoOptions& options, double offset_s,
+                std::size_t frames) {
+  const double song_s =
+      offset_s + static_cast<double>(frames) / options.motion_rate_hz + kSongTailS;
   detail::SongStyle style;
   style.beats_per_bar = options.beats_per_bar;
   style.eighth_accents = options.eighth_accents;
@@ -174,8 +174,8 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
 
   // ---- Motion -----------------------------------------------------------------------------------
   const detail::Choreography choreo(options.tempo_bpm, offset_s, offset_s + last_frame_s);
-  const std::vector<double> world_cm =
-      render_motion(choreo, options, frames, offset_s, Placement{}, options.seed, [](double t) { return t; });
+  const std::vector<double> world_cm = render_motion(choreo, options, frames, offset_s, Placement{},
+                                                     options.seed, [](double t) { return t; });
   io::write_dance_folder(dir, world_cm, frames, start_position,
                          start_position + static_cast<long>(frames));
 
@@ -215,7 +215,6 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options) {
   return truth;
 }
 
-
 namespace {
 
 /// The student's noise and sway draw from a generator of their own (another person's).
@@ -245,7 +244,8 @@ struct StudentClock {
 
 }  // namespace
 
-StudentTruth write_demo_student(const std::string& dir, const DemoOptions& options, const Truth& truth) {
+StudentTruth write_demo_student(const std::string& dir, const DemoOptions& options,
+                                const Truth& truth) {
   options.validate();
   const double rate = options.motion_rate_hz;
   const auto frames = static_cast<std::size_t>(std::llround(options.duration_s * rate));
@@ -297,7 +297,9 @@ StudentTruth write_demo_student(const std::string& dir, const DemoOptions& optio
     }
     // Early and late in turn, up to ±kStudentMaxOffsetS, to the millisecond; neighbours differ by
     // at most 0.9 × kStudentMaxOffsetS.
-    const double o = std::round(1000.0 * kStudentMaxOffsetS * std::sin(0.9 * static_cast<double>(i) + 0.5)) / 1000.0;
+    const double o =
+        std::round(1000.0 * kStudentMaxOffsetS * std::sin(0.9 * static_cast<double>(i) + 0.5)) /
+        1000.0;
     st.offsets_s.emplace_back(o);
     const double b = static_cast<double>(beats[i]) * period;
     clock.student_s.insert(clock.student_s.end(), {b - half + o, b + half + o});
@@ -310,15 +312,17 @@ StudentTruth write_demo_student(const std::string& dir, const DemoOptions& optio
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir + ": cannot create folder: " + ec.message());
-  const detail::Choreography choreo(options.tempo_bpm, offset_s, offset_s + last_frame_s, std::move(variation));
+  const detail::Choreography choreo(options.tempo_bpm, offset_s, offset_s + last_frame_s,
+                                    std::move(variation));
   Placement place;
   place.body_scale = st.body_scale;
   place.turn_rad = st.turn_deg * std::numbers::pi / 180.0;
   place.shift_x_m = st.shift_x_m;
   place.shift_z_m = st.shift_z_m;
-  const std::vector<double> world_cm =
-      render_motion(choreo, options, frames, offset_s, place, options.seed ^ kStudentSeedSalt, clock);
-  io::write_dance_folder(dir, world_cm, frames, start_position, start_position + static_cast<long>(frames));
+  const std::vector<double> world_cm = render_motion(choreo, options, frames, offset_s, place,
+                                                     options.seed ^ kStudentSeedSalt, clock);
+  io::write_dance_folder(dir, world_cm, frames, start_position,
+                         start_position + static_cast<long>(frames));
   write_song((fs::path(dir) / "audio.wav").string(), options, offset_s, frames);
   return st;
 }
@@ -343,10 +347,12 @@ std::string truth_to_json(const Truth& truth, double rate_hz) {
   if (truth.student) {
     const StudentTruth& st = *truth.student;
     nlohmann::json offsets = nlohmann::json::array();
-    for (const auto& o : st.offsets_s) offsets.push_back(o ? nlohmann::json(*o) : nlohmann::json(nullptr));
+    for (const auto& o : st.offsets_s)
+      offsets.push_back(o ? nlohmann::json(*o) : nlohmann::json(nullptr));
     nlohmann::json deviations = nlohmann::json::array();
     for (const auto& d : st.deviations) {
-      deviations.push_back({{"keypose", d.keypose}, {"part", d.part}, {"side", d.side}, {"angle_deg", d.angle_deg}});
+      deviations.push_back(
+          {{"keypose", d.keypose}, {"part", d.part}, {"side", d.side}, {"angle_deg", d.angle_deg}});
     }
     doc["student"] = {{"offsets_s", std::move(offsets)},
                       {"skipped", st.skipped},

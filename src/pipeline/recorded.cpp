@@ -17,25 +17,27 @@ using nlohmann::json;
 
 bool is_analysis_folder(const std::string& path) {
   std::error_code ec;
-  return fs::is_directory(path, ec) && !io::is_dance_folder(path) && fs::exists(fs::path(path) / "result.json", ec);
+  return fs::is_directory(path, ec) && !io::is_dance_folder(path) &&
+         fs::exists(fs::path(path) / "result.json", ec);
 }
 
 // The settings an analysis folder's result.json records (its "options" and "input"), as the
 // command line would give them.
 AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
-                                               std::vector<std::string>& warnings) {
+                                     std::vector<std::string>& warnings) {
   const fs::path file = dir / "result.json";
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string() + ": cannot be read");
   const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   json doc = json::parse(text, nullptr, false);
   if (doc.is_discarded()) {
-    throw InputError(file.string() + ": byte " + std::to_string(::keypose::detail::json_error_byte(text)) +
-                     ": not valid JSON");
+    throw InputError(file.string() + ": byte " +
+                     std::to_string(::keypose::detail::json_error_byte(text)) + ": not valid JSON");
   }
   auto at = [&](const json& j, const char* key, const std::string& where) -> const json& {
     if (!j.is_object() || !j.contains(key)) {
-      throw InputError(file.string() + ": " + where + key + ": missing (not a result.json of keypose analyze?)");
+      throw InputError(file.string() + ": " + where + key +
+                       ": missing (not a result.json of keypose analyze?)");
     }
     return j.at(key);
   };
@@ -52,7 +54,8 @@ AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
   }
   AnalyzeSettings s;
   const json& audio = at(input, "audio", "input.");
-  if (audio.contains("path") && audio["path"].is_string()) s.audio = audio["path"].get<std::string>();
+  if (audio.contains("path") && audio["path"].is_string())
+    s.audio = audio["path"].get<std::string>();
   if (!s.audio.empty() && !fs::exists(s.audio, ec)) {
     throw InputError(file.string() + ": input.audio.path: " + s.audio +
                      " does not exist (a relative path is taken from the current folder)");
@@ -82,7 +85,8 @@ AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
   if (o.contains("frozen_min_frames") && o["frozen_min_frames"].is_number_unsigned()) {
     s.frozen_min_frames = o["frozen_min_frames"].get<std::size_t>();
   }
-  if (o.contains("up_axis") && o["up_axis"].is_string()) s.up_axis = o["up_axis"].get<std::string>();
+  if (o.contains("up_axis") && o["up_axis"].is_string())
+    s.up_axis = o["up_axis"].get<std::string>();
   word("gap_fill", s.gap_fill);
   num("max_gap_s", s.max_gap_s);
   num("lowpass_hz", s.lowpass_hz);
@@ -93,7 +97,8 @@ AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
     s.energy = o["energy_form"].get<std::string>() == "vector_sum" ? "vector" : "speed";
   }
   num("threshold_quantile", s.threshold_quantile);
-  if (o.contains("threshold_mode") && o["threshold_mode"] == "absolute") num("threshold_m_s", s.threshold_m_s);
+  if (o.contains("threshold_mode") && o["threshold_mode"] == "absolute")
+    num("threshold_m_s", s.threshold_m_s);
   num("minimum_half_window_s", s.minimum_half_window_s);
   num("min_bpm", s.min_bpm);
   num("max_bpm", s.max_bpm);
@@ -108,7 +113,8 @@ AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
     s.audio_offset_s = o["audio_offset_s"].get<double>();
   }
   if (o.contains("weights") && o["weights"].is_array()) {
-    warnings.push_back(file.string() + ": the analysis used marker weights from a file; the retime's analyses "
+    warnings.push_back(file.string() +
+                       ": the analysis used marker weights from a file; the retime's analyses "
                        "use uniform weights (give the motion and --weights to keep them)");
   }
   return s;

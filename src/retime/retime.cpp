@@ -106,7 +106,8 @@ Result retime(const std::string& input, const Options& options) {
   pipeline::AnalyzeSettings settings = options.analysis;
   std::error_code ec;
   if (fs::is_directory(input, ec) && !io::is_dance_folder(input) && fs::exists(fs::path(input) / "result.json", ec)) {
-    const pipeline::AnalyzeSettings recorded = pipeline::detail::settings_of_analysis(input, motion_path, out.warnings);
+    const pipeline::AnalyzeSettings recorded =
+        pipeline::detail::settings_of_analysis(input, motion_path, out.warnings);
     settings = recorded;
   }
   out.input = motion_path;

@@ -65,14 +65,16 @@ std::vector<long> ref_index_of_truth(const Demo& d, const Result& r) {
   for (std::size_t f : d.truth.keypose_frames) {
     long found = -1;
     for (const auto& k : r.keyposes) {
-      if (std::abs(static_cast<long>(k.frame) - static_cast<long>(f)) <= kMatchFrames) found = static_cast<long>(k.index);
+      if (std::abs(static_cast<long>(k.frame) - static_cast<long>(f)) <= kMatchFrames)
+        found = static_cast<long>(k.index);
     }
     out.push_back(found);
   }
   return out;
 }
 
-void expect_student_found(const Demo& d, const Result& r, double offset_tolerance_s, const char* what) {
+void expect_student_found(const Demo& d, const Result& r, double offset_tolerance_s,
+                          const char* what) {
   const demo::StudentTruth& st = *d.truth.student;
   const std::vector<long> idx = ref_index_of_truth(d, r);
   std::size_t found = 0, within = 0, timed = 0;
@@ -82,17 +84,21 @@ void expect_student_found(const Demo& d, const Result& r, double offset_toleranc
     ++found;
     const KeyposeResult& k = r.keyposes[static_cast<std::size_t>(idx[i])];
     const bool skipped = std::find(st.skipped.begin(), st.skipped.end(), i) != st.skipped.end();
-    EXPECT_EQ(k.hit, !skipped) << what << ": true keypose " << i << " (REF keypose " << k.index << ")";
+    EXPECT_EQ(k.hit, !skipped) << what << ": true keypose " << i << " (REF keypose " << k.index
+                               << ")";
     if (skipped || !k.hit) continue;
     ++timed;
     const double e = std::abs(*k.offset_s - *st.offsets_s[i]);
     worst = std::max(worst, e);
     if (e <= offset_tolerance_s + kTimeSlackS) ++within;
     EXPECT_LE(e, offset_tolerance_s + kTimeSlackS)
-        << what << ": true keypose " << i << ": offset " << *k.offset_s << " s, truth " << *st.offsets_s[i] << " s";
+        << what << ": true keypose " << i << ": offset " << *k.offset_s << " s, truth "
+        << *st.offsets_s[i] << " s";
   }
-  std::printf("[%s] %zu of %zu true keyposes found by REF; offsets within %.0f ms: %zu of %zu (worst %.1f ms)\n", what,
-              found, idx.size(), 1000.0 * offset_tolerance_s, within, timed, 1000.0 * worst);
+  std::printf(
+      "[%s] %zu of %zu true keyposes found by REF; offsets within %.0f ms: %zu of %zu (worst %.1f "
+      "ms)\n",
+      what, found, idx.size(), 1000.0 * offset_tolerance_s, within, timed, 1000.0 * worst);
   // REF must find (nearly) every true keypose, or the check says little.
   EXPECT_GE(found + 2, idx.size());
 }
@@ -105,19 +111,22 @@ void expect_deviations_first(const Demo& d, const Result& r, const char* what) {
   for (const auto& k : r.keyposes) {
     if (k.hit && k.pose_error_m) hits.push_back(&k);
   }
-  std::sort(hits.begin(), hits.end(), [](auto* a, auto* b) { return *a->pose_error_m > *b->pose_error_m; });
+  std::sort(hits.begin(), hits.end(),
+            [](auto* a, auto* b) { return *a->pose_error_m > *b->pose_error_m; });
   ASSERT_GE(hits.size(), st.deviations.size());
   for (const auto& dev : st.deviations) {
-    ASSERT_GE(idx[dev.keypose], 0) << what << ": REF missed the deviating true keypose " << dev.keypose;
+    ASSERT_GE(idx[dev.keypose], 0)
+        << what << ": REF missed the deviating true keypose " << dev.keypose;
     const auto& k = r.keyposes[static_cast<std::size_t>(idx[dev.keypose])];
     const auto pos = std::find(hits.begin(), hits.end(), &k) - hits.begin();
     EXPECT_LT(pos, static_cast<long>(st.deviations.size()))
-        << what << ": the " << dev.angle_deg << "° arm (true keypose " << dev.keypose << ") ranks " << pos + 1
-        << " among the hits, pose error " << k.pose_error_m.value_or(-1);
+        << what << ": the " << dev.angle_deg << "° arm (true keypose " << dev.keypose << ") ranks "
+        << pos + 1 << " among the hits, pose error " << k.pose_error_m.value_or(-1);
     ASSERT_TRUE(k.worst_part.has_value());
     EXPECT_EQ(*k.worst_part, Part::arms) << what << ": true keypose " << dev.keypose;
-    std::printf("[%s] %g° %s arm: pose error %.0f mm, arms %.0f mm, rank %zu\n", what, dev.angle_deg,
-                dev.side.c_str(), 1000.0 * *k.pose_error_m, 1000.0 * k.parts[0].rms_m, k.rank);
+    std::printf("[%s] %g° %s arm: pose error %.0f mm, arms %.0f mm, rank %zu\n", what,
+                dev.angle_deg, dev.side.c_str(), 1000.0 * *k.pose_error_m,
+                1000.0 * k.parts[0].rms_m, k.rank);
   }
   // Summary's worst five begin with the deviations.
   ASSERT_GE(r.summary.worst.size(), st.deviations.size());
@@ -179,7 +188,8 @@ TEST(CompareDemoStudent, ItselfIsAPerfectScore) {
 }
 
 // The demo's dance with extra marker noise, read, changed and analysed on the demo's song.
-pipeline::AnalyzeResult analyse_changed(const Demo& d, const std::function<void(motion::RawMotion&)>& change) {
+pipeline::AnalyzeResult analyse_changed(const Demo& d,
+                                        const std::function<void(motion::RawMotion&)>& change) {
   motion::RawMotion raw = io::read_dance_folder((d.dir / "input").string());
   change(raw);
   pipeline::AnalyzeOptions o;
@@ -206,9 +216,9 @@ TEST(CompareDemoStudent, ItselfWithNoiseShowsTheNoiseLevel) {
   EXPECT_LT(std::abs(r.summary.mean_offset_s), kDemoFrameS / 4.0);
   EXPECT_LT(r.summary.sd_offset_s, kDemoFrameS / 2.0);
   EXPECT_NEAR(r.normalisation.body_scale, 1.0, 0.005);
-  std::printf("noise %.0f mm: pose error %.1f mm mean, offsets %+.1f ± %.1f ms, score %.1f\n", 1000.0 * kNoiseM,
-              1000.0 * r.summary.mean_pose_error_m, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
-              r.summary.score);
+  std::printf("noise %.0f mm: pose error %.1f mm mean, offsets %+.1f ± %.1f ms, score %.1f\n",
+              1000.0 * kNoiseM, 1000.0 * r.summary.mean_pose_error_m,
+              1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s, r.summary.score);
 }
 
 TEST(CompareDemoStudent, AnAnalysisFolderIsReusedAndGivesWhatItsMotionGives) {
@@ -218,7 +228,8 @@ TEST(CompareDemoStudent, AnAnalysisFolderIsReusedAndGivesWhatItsMotionGives) {
   const pipeline::AnalyzeResult analysed = pipeline::analyze((d.dir / "input").string());
   report::write_analysis(analysed, (t / "ref").string(), {}, {false, {}, false});
   const Result from_folder = compare((t / "ref").string(), (d.dir / "student").string(), Options{});
-  const Result from_motion = compare((d.dir / "input").string(), (d.dir / "student").string(), Options{});
+  const Result from_motion =
+      compare((d.dir / "input").string(), (d.dir / "student").string(), Options{});
   ASSERT_EQ(from_folder.keyposes.size(), from_motion.keyposes.size());
   for (std::size_t i = 0; i < from_folder.keyposes.size(); ++i) {
     const auto& a = from_folder.keyposes[i];
@@ -238,8 +249,8 @@ TEST(CompareDemoStudent, AnAnalysisFolderIsReusedAndGivesWhatItsMotionGives) {
   const pipeline::AnalyzeResult moved = pipeline::analyze((t2 / "input").string());
   report::write_analysis(moved, (t2 / "ref").string(), {}, {false, {}, false});
   fs::remove_all(t2 / "input");
-  const std::string msg =
-      test::input_error([&] { (void)compare((t2 / "ref").string(), (d.dir / "student").string(), Options{}); });
+  const std::string msg = test::input_error(
+      [&] { (void)compare((t2 / "ref").string(), (d.dir / "student").string(), Options{}); });
   EXPECT_NE(msg.find("REF"), std::string::npos) << msg;
   EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
 }
@@ -254,10 +265,13 @@ TEST(CompareBadInput, DifferentSkeletonsAreMatchedByNameAndTheDroppedReported) {
   });
   const Result r = compare(d.ref, renamed, Options{});
   EXPECT_EQ(r.normalisation.points.size(), 21u);
-  EXPECT_EQ(r.normalisation.dropped_ref, (std::vector<std::string>{"left_forearm", "right_arm_extra"}));
-  EXPECT_EQ(r.normalisation.dropped_other, (std::vector<std::string>{"LFRM_marker", "extra_thing"}));
+  EXPECT_EQ(r.normalisation.dropped_ref,
+            (std::vector<std::string>{"left_forearm", "right_arm_extra"}));
+  EXPECT_EQ(r.normalisation.dropped_other,
+            (std::vector<std::string>{"LFRM_marker", "extra_thing"}));
   ASSERT_FALSE(r.warnings.empty());
-  EXPECT_NE(r.warnings.front().find("dropped 2 of REF's (left_forearm, right_arm_extra)"), std::string::npos)
+  EXPECT_NE(r.warnings.front().find("dropped 2 of REF's (left_forearm, right_arm_extra)"),
+            std::string::npos)
       << r.warnings.front();
   EXPECT_EQ(r.summary.hits, r.summary.keyposes);
 }
@@ -278,7 +292,8 @@ TEST(CompareBadInput, ARefWithoutKeyposesIsRefused) {
   // The demo's dance on a silent song: no beats, so no keyposes.
   TempDir t;
   const std::string silence = (t / "silence.wav").string();
-  audio::write_wav(silence, std::vector<float>(static_cast<std::size_t>(2 * 44100 * 70), 0.0f), 2, 44100.0);
+  audio::write_wav(silence, std::vector<float>(static_cast<std::size_t>(2 * 44100 * 70), 0.0f), 2,
+                   44100.0);
   motion::RawMotion raw = io::read_dance_folder((d.dir / "input").string());
   pipeline::AnalyzeOptions o;
   o.audio_path = silence;
@@ -291,7 +306,8 @@ TEST(CompareBadInput, ARefWithoutKeyposesIsRefused) {
   const Result r = compare(d.ref, silent, Options{});
   EXPECT_EQ(r.alignment.method, "dtw");
   bool warned = false;
-  for (const auto& w : r.warnings) warned = warned || w.find("has no keyposes of its own") != std::string::npos;
+  for (const auto& w : r.warnings)
+    warned = warned || w.find("has no keyposes of its own") != std::string::npos;
   EXPECT_TRUE(warned);
 }
 
@@ -305,7 +321,8 @@ TEST(CompareBadInput, AMuchShorterOtherIsComparedOnTheOverlapWithAWarning) {
   });
   const Result r = compare(d.ref, short_one, Options{});
   bool warned = false;
-  for (const auto& w : r.warnings) warned = warned || w.find("OTHER is much shorter than REF") != std::string::npos;
+  for (const auto& w : r.warnings)
+    warned = warned || w.find("OTHER is much shorter than REF") != std::string::npos;
   EXPECT_TRUE(warned);
   std::size_t outside = 0;
   for (const auto& k : r.keyposes) {
@@ -323,8 +340,8 @@ TEST(CompareBadInput, AMuchShorterOtherIsComparedOnTheOverlapWithAWarning) {
 
 TEST(CompareBadInput, MissingInputsAndBadOptionsAreNamed) {
   TempDir t;
-  const std::string msg =
-      test::input_error([&] { (void)compare((t / "nope").string(), (t / "nope2").string(), Options{}); });
+  const std::string msg = test::input_error(
+      [&] { (void)compare((t / "nope").string(), (t / "nope2").string(), Options{}); });
   EXPECT_NE(msg.find("REF"), std::string::npos) << msg;
   EXPECT_NE(msg.find("no such file or folder"), std::string::npos) << msg;
   Options o;
@@ -342,14 +359,14 @@ TEST(CompareBadInput, MissingInputsAndBadOptionsAreNamed) {
 
 TEST(CompareCli, BadInputExitsTwoWithOneClearLineAndWritesNothing) {
   TempDir t;
-  const auto run = test::run_cli("compare " + test::q(t / "nope") + " " + test::q(t / "nope2") + " --out " +
-                                 test::q(t / "out"));
+  const auto run = test::run_cli("compare " + test::q(t / "nope") + " " + test::q(t / "nope2") +
+                                 " --out " + test::q(t / "out"));
   EXPECT_EQ(run.exit_code, 2) << run.err;
   EXPECT_NE(run.err.find("REF"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("no such file or folder"), std::string::npos) << run.err;
   EXPECT_FALSE(fs::exists(t / "out"));
-  const auto usage = test::run_cli("compare " + test::q(t / "a") + " " + test::q(t / "b") + " --out " +
-                                   test::q(t / "out") + " --align sideways");
+  const auto usage = test::run_cli("compare " + test::q(t / "a") + " " + test::q(t / "b") +
+                                   " --out " + test::q(t / "out") + " --align sideways");
   EXPECT_EQ(usage.exit_code, 1) << usage.err;
   EXPECT_NE(usage.err.find("--align"), std::string::npos) << usage.err;
 }
@@ -365,8 +382,8 @@ TEST(CompareCli, TheDemoAgainstItsStudentWritesBothFiles) {
   EXPECT_EQ(truth["student"]["offsets_s"].size(), truth["keyposes"]["frames"].size());
   EXPECT_EQ(truth["student"]["skipped"].size(), 2u);
   EXPECT_EQ(truth["student"]["deviations"].size(), 3u);
-  const auto run = test::run_cli("compare " + test::q(t / "d") + " " + test::q(t / "d" / "student") + " --out " +
-                                 test::q(t / "c"));
+  const auto run = test::run_cli("compare " + test::q(t / "d") + " " +
+                                 test::q(t / "d" / "student") + " --out " + test::q(t / "c"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("aligned  by beats"), std::string::npos) << run.out;
   EXPECT_TRUE(fs::exists(t / "c" / "compare.json"));
@@ -376,16 +393,17 @@ TEST(CompareCli, TheDemoAgainstItsStudentWritesBothFiles) {
 // ---- Parts by name ---------------------------------------------------------------------------
 
 TEST(ComparePartOf, NamesOfTheDanceFolderAndOfCommonMarkerSets) {
-  for (const char* n : {"left_elbow", "left_forearm", "left_wrist", "right_wrist", "right_arm_extra", "left_hand_extra",
-                        "LELB", "RWRA", "LFIN", "LeftForeArm", "RightHand", "lhumerus", "rradius", "vsk:LUPA"}) {
+  for (const char* n : {"left_elbow", "left_forearm", "left_wrist", "right_wrist",
+                        "right_arm_extra", "left_hand_extra", "LELB", "RWRA", "LFIN", "LeftForeArm",
+                        "RightHand", "lhumerus", "rradius", "vsk:LUPA"}) {
     EXPECT_EQ(part_of(n), Part::arms) << n;
   }
-  for (const char* n : {"left_knee", "right_toe", "left_heel", "LKNE", "RANK", "LTOE", "RHEE", "LeftUpLeg", "rfemur",
-                        "RightFoot", "LTHI", "RTIB"}) {
+  for (const char* n : {"left_knee", "right_toe", "left_heel", "LKNE", "RANK", "LTOE", "RHEE",
+                        "LeftUpLeg", "rfemur", "RightFoot", "LTHI", "RTIB"}) {
     EXPECT_EQ(part_of(n), Part::legs) << n;
   }
-  for (const char* n : {"mid_torso", "left_shoulder", "right_waist", "LSHO", "C7", "CLAV", "LASI", "RPSI", "Hips",
-                        "Spine1", "lhipjoint", "LeftShoulder", "upperback"}) {
+  for (const char* n : {"mid_torso", "left_shoulder", "right_waist", "LSHO", "C7", "CLAV", "LASI",
+                        "RPSI", "Hips", "Spine1", "lhipjoint", "LeftShoulder", "upperback"}) {
     EXPECT_EQ(part_of(n), Part::trunk) << n;
   }
   for (const char* n : {"left_head", "LFHD", "RBHD", "Head", "Neck", "HeadTop_End"}) {
@@ -424,7 +442,9 @@ TEST(CompareWrite, JsonHoldsTheNamesTheChecksReadAndThePageItsData) {
   EXPECT_EQ(html.find("@DATA@"), std::string::npos);
   // No "</" inside the data can close the script early: exactly the page's own closing tags.
   std::size_t closes = 0;
-  for (std::size_t p = html.find("</script>"); p != std::string::npos; p = html.find("</script>", p + 1)) ++closes;
+  for (std::size_t p = html.find("</script>"); p != std::string::npos;
+       p = html.find("</script>", p + 1))
+    ++closes;
   EXPECT_EQ(closes, 2u);
 }
 
@@ -432,7 +452,8 @@ TEST(CompareWrite, JsonHoldsTheNamesTheChecksReadAndThePageItsData) {
 
 TEST(CompareShared, ADanceAgainstItselfIsExactEvenWhereItHoldsBriefly) {
   const auto dance = test::shared_path("dance/DANCE_C_2");
-  if (!dance) GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
+  if (!dance)
+    GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
   const pipeline::AnalyzeResult ref = pipeline::analyze(dance->string());
   const Result r = compare(ref, ref, Options{});
   // Not beat-locked (a real take whose pauses do not follow the beat beyond chance): DTW, which
@@ -449,19 +470,23 @@ TEST(CompareShared, ADanceAgainstItselfIsExactEvenWhereItHoldsBriefly) {
 
 TEST(CompareShared, ADanceAgainstItselfRetimedHasZeroOffsets) {
   const auto dance = test::shared_path("dance/DANCE_C_2");
-  if (!dance) GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
+  if (!dance)
+    GTEST_SKIP() << "SKIPPED: ../shared/data/dance/DANCE_C_2 not found (set KEYPOSE_TEST_DATA)";
   TempDir t;
   const pipeline::AnalyzeResult ref = pipeline::analyze(dance->string());
   retime::Options ro;
   ro.tempo_bpm = std::round(ref.beats.tempo_bpm * 1.08);
   const retime::Result moved = retime::retime(dance->string(), ro);
-  const auto written = retime::write_retime(moved, (t / "retimed").string(), ro.analysis, {false, {}, false});
+  const auto written =
+      retime::write_retime(moved, (t / "retimed").string(), ro.analysis, {false, {}, false});
   const Result r = compare(ref, written.result, Options{});
-  std::printf("DANCE_C_2 retimed to %.0f BPM: %s alignment (%s); %zu of %zu hit; offsets %+.1f ± %.1f ms; pose error "
-              "%.1f mm; scale %.4f; score %.1f\n",
-              ro.tempo_bpm, r.alignment.method.c_str(), r.alignment.reason.c_str(), r.summary.hits,
-              r.summary.keyposes, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
-              1000.0 * r.summary.mean_pose_error_m, r.normalisation.body_scale, r.summary.score);
+  std::printf(
+      "DANCE_C_2 retimed to %.0f BPM: %s alignment (%s); %zu of %zu hit; offsets %+.1f ± %.1f ms; "
+      "pose error "
+      "%.1f mm; scale %.4f; score %.1f\n",
+      ro.tempo_bpm, r.alignment.method.c_str(), r.alignment.reason.c_str(), r.summary.hits,
+      r.summary.keyposes, 1000.0 * r.summary.mean_offset_s, 1000.0 * r.summary.sd_offset_s,
+      1000.0 * r.summary.mean_pose_error_m, r.normalisation.body_scale, r.summary.score);
   // The same body: lengths equal up to the resampling.
   EXPECT_NEAR(r.normalisation.body_scale, 1.0, 0.01);
   // Every keypose lands on its new beat: the retime's map passes through the beats, the dance

@@ -600,8 +600,9 @@ int run_demo(const std::string& out_dir, const keypose::demo::DemoOptions& demo_
   std::printf("demo     writing a synthetic dance and its song to %s\n", input.string().c_str());
   keypose::demo::Truth truth = keypose::demo::write_demo_dance(input.string(), demo_options);
   const fs::path student = fs::path(out_dir) / "student";
-  std::printf("demo     writing a second performance (another body, known timing and pose errors) to %s\n",
-              student.string().c_str());
+  std::printf(
+      "demo     writing a second performance (another body, known timing and pose errors) to %s\n",
+      student.string().c_str());
   truth.student = keypose::demo::write_demo_student(student.string(), demo_options, truth);
   keypose::pipeline::Inputs in = keypose::pipeline::load_inputs(input.string(), base);
   const AnalyzeOptions o = finish_options(flags, in.clip);
@@ -1041,7 +1042,6 @@ struct RetimeFlags {
   }
 };
 
-
 struct CompareFlags {
   std::string ref;
   std::string other;
@@ -1053,18 +1053,24 @@ struct CompareFlags {
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("REF", ref,
-                   "The reference (a master): a folder written by `keypose analyze`, a dance folder, or a motion "
+                   "The reference (a master): a folder written by `keypose analyze`, a dance "
+                   "folder, or a motion "
                    "file with --ref-audio")
         ->required();
-    cmd.add_option("OTHER", other, "The other performance (a student), as REF (--other-audio for a file)")
+    cmd.add_option("OTHER", other,
+                   "The other performance (a student), as REF (--other-audio for a file)")
         ->required();
-    cmd.add_option("--out", out, "Output folder: compare.json, compare.html (written all or nothing)")->required();
+    cmd.add_option("--out", out,
+                   "Output folder: compare.json, compare.html (written all or nothing)")
+        ->required();
     cmd.add_option("--ref-audio", ref_audio, "REF's song, when REF is a motion file");
     cmd.add_option("--other-audio", other_audio, "OTHER's song, when OTHER is a motion file");
     cmd.add_option("--align", align,
-                   "REF time onto OTHER's: auto (beats when both dances are beat-locked, else DTW), beats, dtw")
+                   "REF time onto OTHER's: auto (beats when both dances are beat-locked, else "
+                   "DTW), beats, dtw")
         ->capture_default_str();
-    cmd.add_option("--dtw-band-s", options.dtw_band_s, "DTW: the Sakoe-Chiba band's half-width (1 to 120 s)")
+    cmd.add_option("--dtw-band-s", options.dtw_band_s,
+                   "DTW: the Sakoe-Chiba band's half-width (1 to 120 s)")
         ->capture_default_str();
   }
 };
@@ -1076,17 +1082,22 @@ int run_compare(CompareFlags& f) {
   f.options.other_analysis.audio = f.other_audio;
   f.options.validate();
   const keypose::compare::Result r = keypose::compare::compare(f.ref, f.other, f.options);
-  for (const auto& w : r.warnings) std::fprintf(stderr, "keypose compare: warning: %s\n", w.c_str());
+  for (const auto& w : r.warnings)
+    std::fprintf(stderr, "keypose compare: warning: %s\n", w.c_str());
   keypose::compare::write_compare(r, f.out);
   const auto& s = r.summary;
   const auto& n = r.normalisation;
-  std::printf("points   %zu matched by name (%zu of REF's and %zu of OTHER's dropped); OTHER scaled by %.4f (%s)\n",
-              n.points.size(), n.dropped_ref.size(), n.dropped_other.size(), n.body_scale, n.scale_from.c_str());
+  std::printf(
+      "points   %zu matched by name (%zu of REF's and %zu of OTHER's dropped); OTHER scaled by "
+      "%.4f (%s)\n",
+      n.points.size(), n.dropped_ref.size(), n.dropped_other.size(), n.body_scale,
+      n.scale_from.c_str());
   std::printf("aligned  by %s: %s\n", r.alignment.method.c_str(), r.alignment.reason.c_str());
-  std::printf("keyposes %zu of %zu hit; offset %+.0f ms mean, %.0f ms spread; pose error %.0f mm mean\n", s.hits,
-              s.keyposes, 1000.0 * (std::isfinite(s.mean_offset_s) ? s.mean_offset_s : 0.0),
-              1000.0 * (std::isfinite(s.sd_offset_s) ? s.sd_offset_s : 0.0),
-              1000.0 * (std::isfinite(s.mean_pose_error_m) ? s.mean_pose_error_m : 0.0));
+  std::printf(
+      "keyposes %zu of %zu hit; offset %+.0f ms mean, %.0f ms spread; pose error %.0f mm mean\n",
+      s.hits, s.keyposes, 1000.0 * (std::isfinite(s.mean_offset_s) ? s.mean_offset_s : 0.0),
+      1000.0 * (std::isfinite(s.sd_offset_s) ? s.sd_offset_s : 0.0),
+      1000.0 * (std::isfinite(s.mean_pose_error_m) ? s.mean_pose_error_m : 0.0));
   std::printf("score    %.0f / 100 (%s)\n", s.score, s.grade.c_str());
   std::printf("wrote    %s/compare.json, %s/compare.html\n", f.out.c_str(), f.out.c_str());
   return kExitOk;
@@ -1227,8 +1238,9 @@ static int run(int argc, char** argv) {
 
   // compare
   auto* compare = app.add_subcommand(
-      "compare", "One performance against another (a student against a master): keyposes hit, timing, "
-                 "pose difference by body part, a score (compare.json, compare.html)");
+      "compare",
+      "One performance against another (a student against a master): keyposes hit, timing, "
+      "pose difference by body part, a score (compare.json, compare.html)");
   CompareFlags compare_flags;
   compare_flags.add_to(*compare);
 

@@ -100,21 +100,22 @@ struct Side {
 
 /// How the two bodies were put on one footing.
 struct Normalisation {
-  std::vector<std::string> points;        ///< matched by name, REF's order
-  std::vector<std::string> dropped_ref;   ///< REF's points OTHER lacks
-  std::vector<std::string> dropped_other; ///< OTHER's points REF lacks
-  std::vector<std::string> root;          ///< the body centre's points (their mean is the origin)
-  std::vector<std::string> heading;       ///< (left, right): their line is turned onto the x axis; empty: none
-  double body_scale = 1.0;                ///< OTHER's lengths are multiplied by this (REF / OTHER)
-  std::string scale_from;                 ///< "bones" or "point pairs"
-  std::size_t scale_lengths = 0;          ///< how many lengths the median ratio is over
+  std::vector<std::string> points;         ///< matched by name, REF's order
+  std::vector<std::string> dropped_ref;    ///< REF's points OTHER lacks
+  std::vector<std::string> dropped_other;  ///< OTHER's points REF lacks
+  std::vector<std::string> root;           ///< the body centre's points (their mean is the origin)
+  std::vector<std::string>
+      heading;              ///< (left, right): their line is turned onto the x axis; empty: none
+  double body_scale = 1.0;  ///< OTHER's lengths are multiplied by this (REF / OTHER)
+  std::string scale_from;   ///< "bones" or "point pairs"
+  std::size_t scale_lengths = 0;  ///< how many lengths the median ratio is over
 };
 
 /// REF time → OTHER time (song times).
 struct Alignment {
-  std::string method;  ///< "beats" or "dtw"
-  std::string reason;  ///< why (the evidence of both, or the option)
-  long beat_shift = 0;  ///< beats: REF beat j ↔ OTHER beat j + beat_shift
+  std::string method;           ///< "beats" or "dtw"
+  std::string reason;           ///< why (the evidence of both, or the option)
+  long beat_shift = 0;          ///< beats: REF beat j ↔ OTHER beat j + beat_shift
   std::vector<double> ref_s;    ///< knots, ascending
   std::vector<double> other_s;  ///< knots, ascending
   /// OTHER's song time at REF song time t: piecewise linear through the knots, the end slopes
@@ -126,31 +127,31 @@ struct Alignment {
 
 struct PartError {
   Part part = Part::other;
-  double rms_m = 0.0;   ///< RMS distance of its points after normalisation
+  double rms_m = 0.0;  ///< RMS distance of its points after normalisation
   std::size_t points = 0;
 };
 
 /// One keypose of REF and what OTHER did with it.
 struct KeyposeResult {
-  std::size_t index = 0;  ///< in REF's keyposes
-  std::size_t frame = 0;  ///< REF's frame (its keypose)
-  double ref_time_s = 0.0;   ///< song time of REF's hold centre
-  double ref_beat_offset_s = 0.0;  ///< REF's hold centre minus its keypose's beat
-  std::optional<double> ref_still_s;    ///< how long REF's pose stays within kStillM of its middle, s
-  std::optional<double> still_s;        ///< the same of OTHER's pause near the aligned time
+  std::size_t index = 0;              ///< in REF's keyposes
+  std::size_t frame = 0;              ///< REF's frame (its keypose)
+  double ref_time_s = 0.0;            ///< song time of REF's hold centre
+  double ref_beat_offset_s = 0.0;     ///< REF's hold centre minus its keypose's beat
+  std::optional<double> ref_still_s;  ///< how long REF's pose stays within kStillM of its middle, s
+  std::optional<double> still_s;      ///< the same of OTHER's pause near the aligned time
   bool hit = false;
-  bool outside = false;   ///< the aligned time falls outside OTHER's motion
+  bool outside = false;    ///< the aligned time falls outside OTHER's motion
   double aligned_s = 0.0;  ///< OTHER's song time REF's hold centre maps to
   std::optional<std::size_t> other_frame;
-  std::optional<double> other_time_s;  ///< song time of OTHER's hold centre
+  std::optional<double> other_time_s;   ///< song time of OTHER's hold centre
   std::optional<double> offset_s;       ///< OTHER minus REF (after alignment), s; + = late
   std::optional<double> beat_offset_s;  ///< OTHER's hold centre minus its nearest beat, s
   std::optional<double> pose_error_m;   ///< RMS over the matched points
   std::vector<PartError> parts;         ///< the parts present, in Part order
   std::optional<Part> worst_part;
   std::optional<long> vocabulary_class;  ///< REF's vocabulary class of this keypose, when known
-  double score = 0.0;  ///< 0–100
-  std::size_t rank = 0;  ///< 1 = worst (missed first, then by pose error)
+  double score = 0.0;                    ///< 0–100
+  std::size_t rank = 0;                  ///< 1 = worst (missed first, then by pose error)
 };
 
 struct Summary {
@@ -188,8 +189,8 @@ struct Result {
 /// Compares two analyses. `ref_vocabulary`: REF's vocabulary class per keypose (result.json
 /// `vocabulary.sequence`), or empty. Throws InputError: REF without keyposes, fewer than
 /// kMinMatchedPoints common point names, no overlap in time, beats requested without beats.
-Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other, const Options& options,
-               const std::vector<long>& ref_vocabulary = {});
+Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult& other,
+               const Options& options, const std::vector<long>& ref_vocabulary = {});
 
 /// Reads and analyses both inputs (each an analysis folder holding result.json, a dance folder,
 /// or a motion file with its song in options' `audio`), in parallel, then compares them.

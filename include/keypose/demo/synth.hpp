@@ -50,9 +50,9 @@ struct StudentDeviation {
 /// body, placed and facing elsewhere on the floor, holding each keypose a known time early or
 /// late, two keyposes danced through, three arms off. Everything follows from the options' seed.
 struct StudentTruth {
-  double body_scale = 1.0;      ///< the student's lengths / the reference's
-  double turn_deg = 0.0;        ///< the student's floor turned about the vertical, degrees
-  double shift_x_m = 0.0;       ///< … and moved, world x and z, metres
+  double body_scale = 1.0;  ///< the student's lengths / the reference's
+  double turn_deg = 0.0;    ///< the student's floor turned about the vertical, degrees
+  double shift_x_m = 0.0;   ///< … and moved, world x and z, metres
   double shift_z_m = 0.0;
   /// Per true keypose: the student's hold is the reference's moved by this much as a whole, s
   /// (negative: early); unset where skipped.
@@ -96,7 +96,8 @@ Truth write_demo_dance(const std::string& dir, const DemoOptions& options = {});
 /// whole by its offset (only the transitions between holds absorb the differences), two holds
 /// danced through and three arms 16°, 23° and 30° off. `truth` is the reference's, from
 /// write_demo_dance with the same options. Returns what the student does.
-StudentTruth write_demo_student(const std::string& dir, const DemoOptions& options, const Truth& truth);
+StudentTruth write_demo_student(const std::string& dir, const DemoOptions& options,
+                                const Truth& truth);
 
 /// The truth as JSON: {"tempo_bpm", "beats_s", "keyposes": {"frames": [...], "time_s": [...]},
 /// "through_frames", "audio_offset_s", "rate_hz", "beats_per_bar", "sync": {"offset_error_s",
