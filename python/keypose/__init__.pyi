@@ -457,6 +457,12 @@ def vocabulary(*analyses: PathLike, classes: int = 0, out: PathLike | None = Non
     """One pose vocabulary of analysed dances (keypose vocabulary): the dict its --out FILE
     holds: markers, dances (sequence, hit, missed, dropped_markers, scale, pattern), vocabulary
     (classes: id, label, medoid_frame, members, spread_m, …) and warnings."""
+def compare(ref: PathLike, other: PathLike, *, out: PathLike | None = None,
+            align: Literal["auto", "beats", "dtw"] = "auto", ref_audio: PathLike | None = None,
+            other_audio: PathLike | None = None, dtw_band_s: float = 8.0) -> dict:
+    """One performance against another (keypose compare): compare.json as a dict (keyposes,
+    summary, alignment, normalisation, ref, other, warnings); with out, writes compare.json and
+    compare.html."""
 
 def analyze_defaults() -> dict[str, object]:
     """{option: default} of analyze()'s keyword options."""
