@@ -232,9 +232,8 @@ std::string labels_text(const std::vector<int>& cycle) {
 }
 }  // namespace
 
-Pattern find_pattern(const std::vector<int>& seq, std::size_t classes, const Options& options) {
+Pattern find_pattern(const std::vector<int>& seq, const Options& options) {
   options.validate();
-  (void)classes;
   Pattern best;
   std::size_t first = 0;
   while (first < seq.size() && seq[first] < 0) ++first;
@@ -453,7 +452,7 @@ Result build(const Input& in, const Options& options) {
   for (int c : r.beat_sequence)
     r.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
   if (n >= 2) {
-    r.pattern = find_pattern(r.beat_sequence, k, options);
+    r.pattern = find_pattern(r.beat_sequence, options);
   } else {
     r.pattern.text = "no repeating pattern (fewer than 2 keyposes)";
   }
@@ -820,7 +819,7 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     for (int c : beats)
       h.beat_string += c < 0 ? "." : (c < 26 ? class_label(static_cast<std::size_t>(c)) : "*");
     if (h.sequence.size() >= 2) {
-      h.pattern = find_pattern(beats, k, options);
+      h.pattern = find_pattern(beats, options);
     } else {
       h.pattern.text = "no repeating pattern (fewer than 2 keyposes)";
     }

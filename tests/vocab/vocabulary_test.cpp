@@ -111,7 +111,7 @@ TEST(VocabPattern, KnownAnswerWithOneReplacement) {
   std::vector<int> seq;
   for (int r = 0; r < 5; ++r) seq.insert(seq.end(), {0, 1, -1, 2, 3, -1});
   seq[18] = 2;
-  const Pattern p = find_pattern(seq, 4);
+  const Pattern p = find_pattern(seq);
   ASSERT_TRUE(p.found);
   EXPECT_EQ(p.period_beats, 6u);
   EXPECT_EQ(p.repeats, 5u);
@@ -128,11 +128,11 @@ TEST(VocabPattern, KnownAnswerWithOneReplacement) {
 }
 
 TEST(VocabPattern, ConstantEmptyAndRandomSequences) {
-  const Pattern one = find_pattern(std::vector<int>(12, 0), 1);
+  const Pattern one = find_pattern(std::vector<int>(12, 0));
   ASSERT_TRUE(one.found);
   EXPECT_EQ(one.period_beats, 1u);
   EXPECT_EQ(one.text, "1 pose A on a 1-beat cycle, repeated 12 times (100 %)");
-  const Pattern none = find_pattern(std::vector<int>(12, -1), 0);
+  const Pattern none = find_pattern(std::vector<int>(12, -1));
   EXPECT_FALSE(none.found);
   EXPECT_NE(none.text.find("no repeating pattern"), std::string::npos);
   std::mt19937 rng(7);
@@ -140,7 +140,7 @@ TEST(VocabPattern, ConstantEmptyAndRandomSequences) {
   std::vector<int> noise(120);
   for (int& v : noise) v = label(rng);
   noise.front() = noise.back() = 0;
-  const Pattern random = find_pattern(noise, 10);
+  const Pattern random = find_pattern(noise);
   EXPECT_FALSE(random.found) << random.text;
   EXPECT_NE(random.text.find("no repeating pattern (the best period"), std::string::npos);
 }

@@ -139,8 +139,7 @@ Dendrogram average_linkage(std::span<const double> dist, std::size_t n);
 double silhouette(std::span<const double> dist, const std::vector<std::size_t>& labels);
 
 /// The shortest period that explains `beat_sequence` (class per beat, −1 none); see the header.
-Pattern find_pattern(const std::vector<int>& beat_sequence, std::size_t classes,
-                     const Options& options = {});
+Pattern find_pattern(const std::vector<int>& beat_sequence, const Options& options = {});
 
 /// Adjusted Rand index of two labellings of the same items (Hubert & Arabie); 1 when both put
 /// every item in one cluster or every item alone. Throws InputError on a size mismatch.
