@@ -791,8 +791,9 @@ Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
     }
     beat_base += d.input.beats;
     if (d.input.keyposes() < 2) {
-      s.warnings.push_back(d.name + ": " + std::to_string(d.input.keyposes()) +
-                           " keypose(s): it adds little to the vocabulary");
+      s.warnings.push_back(d.name + (d.input.keyposes() == 0
+                                         ? ": no keyposes: it adds nothing to the vocabulary"
+                                         : ": one keypose: it adds little to the vocabulary"));
     }
   }
   pooled.beats = std::max<std::size_t>(beat_base, 1);
