@@ -181,7 +181,7 @@ class Body {
 double rms_distance(const std::vector<double>& a, const std::vector<double>& b) {
   double s = 0.0;
   for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
-  return std::sqrt(s / static_cast<double>(a.size() / 3));
+  return std::sqrt(s / (static_cast<double>(a.size()) / 3.0));  // per point
 }
 
 // The still stretch around a pause: on either side, where the pose first moves kStillM (RMS) away
@@ -565,7 +565,8 @@ bool reuse_analysis(const std::string& dir, const std::string& motion,
     motion::Clip clip = pipeline::load_motion(motion, o.read, o.prepare);
     if (clip.frames() != frames) return false;
     if (clip.rate_hz() != rate_hz || clip.audio_offset_s() != offset_s) {
-      clip = motion::restamped(std::move(clip), rate_hz, offset_s, clip.time_base().rule);
+      std::string rule = clip.time_base().rule;
+      clip = motion::restamped(std::move(clip), rate_hz, offset_s, std::move(rule));
     }
     r.clip = std::move(clip);
     r.audio.path = audio.value("path", std::string());
