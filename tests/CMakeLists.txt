@@ -91,6 +91,13 @@ foreach(report_case demo shared)
                        SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 600 RESOURCE_LOCK browser)
 endforeach()
 
+# compare.html (docs/compare.md) run in headless Chromium by --dump-dom: no console error, the
+# summary and one table row per keypose, worst first (tests/browser/run_compare_page_test.sh).
+add_test(NAME compare_page_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_compare_page_test.sh $<TARGET_FILE:keypose_cli>)
+set_tests_properties(compare_page_browser PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" TIMEOUT 300
+                     RESOURCE_LOCK browser)
+
 # The study's participant page (`keypose study serve`) in headless Chromium: consent, every trial
 # with the player and the song, a reload that resumes, the server SIGKILLed and restarted in the
 # middle, the end page, a clean SIGTERM, the votes in the database as the page sent them
