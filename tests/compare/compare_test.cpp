@@ -255,6 +255,89 @@ TEST(CompareDemoStudent, AnAnalysisFolderIsReusedAndGivesWhatItsMotionGives) {
   EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
 }
 
+// The student's truth checked on its files, independently of compare: without noise, every frame
+// inside a held true keypose's shifted hold window shows the reference's held pose (scaled,
+// placed), and the frames just outside it have left the pose.
+TEST(CompareDemoStudentTruth, EachHoldIsTheReferencesMovedAsAWholeByItsOffset) {
+  TempDir t;
+  demo::DemoOptions o;
+  o.marker_noise_m = 0.0;
+  o.duration_s = 30.0;
+  demo::Truth truth = demo::write_demo_dance((t / "ref").string(), o);
+  const demo::StudentTruth st = demo::write_demo_student((t / "student").string(), o, truth);
+  const motion::Clip ref = motion::prepare(io::read_dance_folder((t / "ref").string()));
+  const motion::Clip stu = motion::prepare(io::read_dance_folder((t / "student").string()));
+  // Root at the waist midpoint, hips' line on x, the student scaled back: the same pose gives the
+  // same numbers up to the sway (±4 mm, ±0.5° of spine), which differs between the two.
+  auto pose = [](const motion::Clip& c, std::size_t f, double scale) {
+    const auto p = c.frame(f);
+    const std::size_t l = 7, r = 16;
+    double cx = 0.5 * (p[l * 3] + p[r * 3]), cy = 0.5 * (p[l * 3 + 1] + p[r * 3 + 1]),
+           cz = 0.5 * (p[l * 3 + 2] + p[r * 3 + 2]);
+    double hx = p[l * 3] - p[r * 3], hz = p[l * 3 + 2] - p[r * 3 + 2];
+    const double n = std::hypot(hx, hz);
+    hx /= n;
+    hz /= n;
+    std::vector<double> out;
+    for (std::size_t j = 0; j < c.markers(); ++j) {
+      const double x = p[j * 3] - cx, y = p[j * 3 + 1] - cy, z = p[j * 3 + 2] - cz;
+      out.insert(out.end(), {scale * (x * hx + z * hz), scale * y, scale * (-x * hz + z * hx)});
+    }
+    return out;
+  };
+  auto rms = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double s = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+    return std::sqrt(s / (static_cast<double>(a.size()) / 3.0));
+  };
+  // Without noise a held pose moves only by the breathing (±0.5° of spine): ≤ 1 mm RMS between
+  // two frames of one hold (kFlatM allows 2). The student's hold against the master's adds the
+  // other breathing phase and, in a glide hold, the pivot seen through the hips' line: 0.4–4.4 mm
+  // measured (kSameM). A transition leaves the pose by more than kFlatM within four frames of the
+  // hold's end even at its slowest (a through-beat transition stretched 1.3×: 10 τ³ · 0.3 m ≈ 9 mm).
+  constexpr double kFlatM = 0.002;
+  constexpr double kSameM = 0.006;
+  const double period = 60.0 / o.tempo_bpm;
+  const double half = 0.5 * 0.36 * period;  // the demo's hold: 36 % of a beat
+  const double rate = ref.rate_hz();
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < truth.keypose_frames.size(); ++i) {
+    if (!st.offsets_s[i]) continue;
+    bool deviating = false;
+    for (const auto& d : st.deviations) deviating = deviating || d.keypose == i;
+    if (deviating) continue;
+    const double b = static_cast<double>(truth.keypose_frames[i]) / rate;  // motion time (whole frames)
+    const std::vector<double> held = pose(ref, truth.keypose_frames[i], 1.0);
+    const double centre = b + *st.offsets_s[i];
+    const auto middle = static_cast<std::size_t>(std::lround(centre * rate));
+    const std::vector<double> own = pose(stu, middle, 1.0 / st.body_scale);
+    EXPECT_LT(rms(own, held), kSameM) << "true keypose " << i << ": the student holds another pose";
+    // Inside: frames whose time lies in the shifted window, less a frame's rounding of the beat.
+    for (double tt = centre - half + 1.0 / rate; tt <= centre + half - 1.0 / rate; tt += 1.0 / rate) {
+      const auto f = static_cast<std::size_t>(std::lround(tt * rate));
+      EXPECT_LT(rms(pose(stu, f, 1.0 / st.body_scale), own), kFlatM) << "true keypose " << i << " frame " << f;
+    }
+    // Outside, four frames past either end: moving away.
+    for (double tt : {centre - half - 4.0 / rate, centre + half + 4.0 / rate}) {
+      const auto f = static_cast<std::size_t>(std::lround(tt * rate));
+      if (f >= stu.frames()) continue;
+      EXPECT_GT(rms(pose(stu, f, 1.0 / st.body_scale), own), kFlatM) << "true keypose " << i << " frame " << f;
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 20u);
+  // The skipped ones are never held: no frame within ± half a beat shows the pose.
+  for (std::size_t i : st.skipped) {
+    const std::vector<double> held = pose(ref, truth.keypose_frames[i], 1.0);
+    double nearest = 1e9;
+    for (long df = -6; df <= 6; ++df) {
+      const auto f = static_cast<std::size_t>(static_cast<long>(truth.keypose_frames[i]) + df);
+      nearest = std::min(nearest, rms(pose(stu, f, 1.0 / st.body_scale), held));
+    }
+    EXPECT_GT(nearest, 5.0 * kSameM) << "skipped true keypose " << i;  // 3 cm: never reached
+  }
+}
+
 // ---- Bad input -------------------------------------------------------------------------------
 
 TEST(CompareBadInput, DifferentSkeletonsAreMatchedByNameAndTheDroppedReported) {
