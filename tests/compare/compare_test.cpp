@@ -563,6 +563,12 @@ TEST(CompareShared, ADanceAgainstItselfRetimedHasZeroOffsets) {
   const auto written =
       retime::write_retime(moved, (t / "retimed").string(), ro.analysis, {false, {}, false});
   const Result r = compare(ref, written.result, Options{});
+  Options by_beats;
+  by_beats.align = AlignMode::beats;
+  const Result rb = compare(ref, written.result, by_beats);
+  std::printf("DANCE_C_2 retimed, --align beats: %zu of %zu hit; offsets %+.1f ± %.1f ms; pose error %.1f mm\n",
+              rb.summary.hits, rb.summary.keyposes, 1000.0 * rb.summary.mean_offset_s,
+              1000.0 * rb.summary.sd_offset_s, 1000.0 * rb.summary.mean_pose_error_m);
   std::printf(
       "DANCE_C_2 retimed to %.0f BPM: %s alignment (%s); %zu of %zu hit; offsets %+.1f ± %.1f ms; "
       "pose error "
@@ -577,6 +583,12 @@ TEST(CompareShared, ADanceAgainstItselfRetimedHasZeroOffsets) {
   const double frame_s = 1.0 / written.result.clip.rate_hz();
   EXPECT_GE(static_cast<double>(r.summary.hits), 0.8 * static_cast<double>(r.summary.keyposes));
   EXPECT_LT(std::abs(r.summary.mean_offset_s), frame_s);
+  // Aligned beat to beat (the retime put every beat on a new beat): the mean offset is zero to a
+  // fraction of a frame; single holds scatter by less than a frame, the retime's smooth map
+  // speeding some transitions up and slowing others (the 4-cm edges move with their pace).
+  EXPECT_LT(std::abs(rb.summary.mean_offset_s), 0.25 * frame_s);
+  EXPECT_LT(rb.summary.sd_offset_s, frame_s);
+  EXPECT_GE(static_cast<double>(rb.summary.hits), 0.8 * static_cast<double>(rb.summary.keyposes));
 }
 
 }  // namespace
