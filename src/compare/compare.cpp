@@ -960,12 +960,17 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
   for (std::size_t j = 0; j < part.size(); ++j) part[j] = part_of(norm.points[j]);
   const auto& cands = other.pauses.candidates;
   const auto& obeats = other.beats.beats_s;
-  if (!ref_vocabulary.empty() && ref_vocabulary.size() != kps.size()) {
+  // REF's classes: those its result.json recorded, else the vocabulary its analysis built.
+  std::vector<long> ref_classes = ref_vocabulary;
+  if (ref_classes.empty()) {
+    for (const std::size_t c : ref.vocabulary.sequence) ref_classes.push_back(static_cast<long>(c));
+  }
+  if (!ref_classes.empty() && ref_classes.size() != kps.size()) {
     out.warnings.push_back("REF's vocabulary.sequence has " +
-                           std::to_string(ref_vocabulary.size()) + " classes for " +
+                           std::to_string(ref_classes.size()) + " classes for " +
                            std::to_string(kps.size()) + " keyposes: classes not shown");
   }
-  const bool classes = !ref_vocabulary.empty() && ref_vocabulary.size() == kps.size();
+  const bool classes = !ref_classes.empty() && ref_classes.size() == kps.size();
 
   // REF's holds: each one's still stretch, from its pause candidate nearest the keypose.
   std::vector<Still> ref_still(kps.size());
@@ -991,7 +996,7 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     KeyposeResult k;
     k.index = i;
     k.frame = kp.frame;
-    if (classes) k.vocabulary_class = ref_vocabulary[i];
+    if (classes) k.vocabulary_class = ref_classes[i];
     const std::size_t seed = ref_seed[i];
     const Still& rs = ref_still[i];
     k.ref_time_s = song_time(ref, rs.centre());

@@ -12,6 +12,7 @@
 #include "keypose/compare/compare.hpp"
 #include "keypose/error.hpp"
 #include "keypose/report/write.hpp"
+#include "keypose/vocab/vocabulary.hpp"
 
 namespace keypose::compare {
 
@@ -71,6 +72,10 @@ json document(const Result& r) {
                    {"parts", k.parts.empty() ? json(nullptr) : parts_json(k.parts)},
                    {"worst_part", k.worst_part ? json(to_string(*k.worst_part)) : json(nullptr)},
                    {"class", opt(k.vocabulary_class)},
+                   {"class_label", k.vocabulary_class && *k.vocabulary_class >= 0
+                                       ? json(vocab::class_label(
+                                             static_cast<std::size_t>(*k.vocabulary_class)))
+                                       : json(nullptr)},
                    {"score", k.score},
                    {"rank", k.rank}});
   }
@@ -250,7 +255,7 @@ const cols = [["rank", (k) => k.rank], ["keypose", (k) => k.index], ["REF frame"
   ["pose mm", (k) => mm(k.pose_error_m)], ["arms mm", (k) => mm(k.parts && k.parts.arms)],
   ["legs mm", (k) => mm(k.parts && k.parts.legs)], ["trunk mm", (k) => mm(k.parts && k.parts.trunk)],
   ["head mm", (k) => mm(k.parts && k.parts.head)], ["worst part", (k) => k.worst_part || ""],
-  ["class", (k) => k.class === null ? "" : k.class], ["score", (k) => k.score.toFixed(0)]];
+  ["class", (k) => k.class_label === null ? "" : k.class_label], ["score", (k) => k.score.toFixed(0)]];
 const rows = C.keyposes.slice();
 let sortCol = 0, sortDir = 1;
 function render() {

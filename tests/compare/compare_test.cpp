@@ -21,6 +21,7 @@
 #include "keypose/report/write.hpp"
 #include "keypose/retime/retime.hpp"
 #include "keypose/retime/write.hpp"
+#include "keypose/vocab/vocabulary.hpp"
 #include "support/test_data.hpp"
 
 namespace keypose::compare {
@@ -144,6 +145,27 @@ TEST(CompareDemoStudent, SkippedKeyposesAreMissedAndOffsetsAreWithinOneFrameOfTh
 TEST(CompareDemoStudent, DeviatingArmsRankAboveEveryOtherKeyposeWithTheirPart) {
   const Demo& d = demo_pair();
   expect_deviations_first(d, d.beats, "beats");
+}
+
+TEST(CompareDemoStudent, EachKeyposeCarriesItsClassFromRefsVocabulary) {
+  const Demo& d = demo_pair();
+  const auto& seq = d.ref.vocabulary.sequence;
+  ASSERT_EQ(seq.size(), d.beats.keyposes.size());
+  for (const auto& k : d.beats.keyposes) {
+    ASSERT_TRUE(k.vocabulary_class.has_value()) << "keypose " << k.index;
+    EXPECT_EQ(*k.vocabulary_class, static_cast<long>(seq[k.index])) << "keypose " << k.index;
+  }
+  // The classes say which of the demo's 8 poses each keypose is (as the vocabulary's own check).
+  const std::vector<long> idx = ref_index_of_truth(d, d.beats);
+  std::vector<std::size_t> truth_class, found_class;
+  for (std::size_t t = 0; t < idx.size(); ++t) {
+    if (idx[t] < 0) continue;
+    truth_class.push_back(d.truth.keypose_poses[t]);
+    found_class.push_back(static_cast<std::size_t>(
+        *d.beats.keyposes[static_cast<std::size_t>(idx[t])].vocabulary_class));
+  }
+  constexpr double kMinAdjustedRand = 0.9;  // the bar for the vocabulary on the demo
+  EXPECT_GE(vocab::adjusted_rand_index(truth_class, found_class), kMinAdjustedRand);
 }
 
 TEST(CompareDemoStudent, BodyScaleIsTheInverseOfTheStudentsSizeFromBoneLengths) {
