@@ -670,6 +670,23 @@ Dance read_analysis(const std::string& dir) {
 Shared build_shared(const std::vector<Dance>& dances, const Options& options) {
   options.validate();
   if (dances.empty()) throw InputError("vocabulary: no dances given");
+  // A dance given twice would count its keyposes twice and make every class "shared".
+  std::vector<std::string> given;
+  for (const Dance& d : dances) {
+    std::error_code ec;
+    std::filesystem::path path = std::filesystem::absolute(d.name, ec);
+    if (ec) path = d.name;
+    const std::filesystem::path real = std::filesystem::weakly_canonical(path, ec);
+    std::string key = (ec ? path : real).lexically_normal().string();
+    if (!key.empty() && key.back() == '/') key.pop_back();
+    const auto it = std::find(given.begin(), given.end(), key);
+    if (it != given.end()) {
+      throw InputError("vocabulary: " + d.name + " is given twice (as " +
+                       dances[static_cast<std::size_t>(it - given.begin())].name +
+                       "): give each analysis once");
+    }
+    given.push_back(std::move(key));
+  }
   Shared s;
   for (const Dance& d : dances) {
     if (d.pose_space != dances.front().pose_space) {

@@ -3,6 +3,7 @@
 (tests/python, through ctest; docs/method.md section 8)."""
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -12,10 +13,14 @@ from conftest import cli_result, run_cli, shared_path
 
 
 def test_python_returns_what_the_cli_writes(demo, tmp_path):
-    run_cli("vocabulary", demo, demo, "--out", tmp_path / "cli.json")
+    # A second dancer with the very same keyposes: a copy of the analysis.
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    shutil.copyfile(demo / "result.json", copy / "result.json")
+    run_cli("vocabulary", demo, copy, "--out", tmp_path / "cli.json")
     with open(tmp_path / "cli.json", encoding="utf-8") as f:
         cli = json.load(f)
-    py = keypose.vocabulary(str(demo), str(demo), out=str(tmp_path / "py") + "/")
+    py = keypose.vocabulary(str(demo), str(copy), out=str(tmp_path / "py") + "/")
     with open(tmp_path / "py" / "vocabulary.json", encoding="utf-8") as f:
         written = json.load(f)
     assert py == cli == written
@@ -68,6 +73,8 @@ def test_refusals(demo, tmp_path):
         keypose.vocabulary(str(demo), classes=100000)
     with pytest.raises(keypose.OptionError):
         keypose.vocabulary()
+    with pytest.raises(keypose.InputError, match="given twice"):
+        keypose.vocabulary(str(demo), str(demo))
 
 
 @pytest.mark.shared

@@ -109,10 +109,23 @@ TEST_F(VocabCli, ClassesOptionAndItsRange) {
   EXPECT_EQ(run_cli("analyze x --out y --classes -1").exit_code, 1);
 }
 
+TEST_F(VocabCli, TheSameAnalysisTwiceIsRefused) {
+  TempDir tmp;
+  const auto r = run_cli("vocabulary " + q(demo()) + " " + q(demo() / "." ) + " --out " +
+                         q(tmp / "v.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("is given twice"));
+  EXPECT_FALSE(fs::exists(tmp / "v.json"));
+}
+
 TEST_F(VocabCli, SharedVocabularyOfTwoAnalyses) {
   TempDir tmp;
-  const auto r =
-      run_cli("vocabulary " + q(demo()) + " " + q(demo()) + " --out " + q(tmp / "v") + "/");
+  // A second dancer with the very same keyposes: a copy of the analysis (the same folder given
+  // twice is refused, VocabCli.TheSameAnalysisTwiceIsRefused).
+  fs::create_directories(tmp / "copy");
+  fs::copy_file(demo() / "result.json", tmp / "copy" / "result.json");
+  const auto r = run_cli("vocabulary " + q(demo()) + " " + q(tmp / "copy") + " --out " +
+                         q(tmp / "v") + "/");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = read_json(tmp / "v" / "vocabulary.json");
   ASSERT_EQ(j.at("dances").size(), 2u);

@@ -338,6 +338,12 @@ TEST(VocabShared, DifferentSkeletonsAndTooFewKeyposesAreInputErrors) {
   const Input one = input_of({0}, 3, 0.0, 1);
   EXPECT_THROW(build_shared({dance_of("A", {"a", "b", "c"}, one)}), InputError);
   EXPECT_THROW(build_shared({}), InputError);
+  // One analysis given twice, even under another spelling of its path.
+  const Input two = input_of({0, 1, 0, 1}, 3, 0.0, 1);
+  const std::string twice = test::input_error([&] {
+    build_shared({dance_of("A", {"a", "b", "c"}, two), dance_of("./A", {"a", "b", "c"}, two)});
+  });
+  EXPECT_NE(twice.find("./A is given twice (as A)"), std::string::npos) << twice;
 }
 
 TEST(VocabRead, FoldersThatAreNotAnalysesAreInputErrors) {

@@ -194,8 +194,9 @@ struct Shared {
 /// One shared vocabulary of several dances: markers matched by name (the ones not in every dance
 /// dropped and listed), each dance scaled to the mean body size (the mean length of its "bones":
 /// the fifth of the marker pairs whose distance varies least over the keyposes of every dance),
-/// then all keyposes clustered together. Throws InputError when the dances share fewer than 2
-/// markers, have fewer than 2 keyposes in all, or were analysed in different pose spaces.
+/// then all keyposes clustered together. Throws InputError when a dance is given twice, when the
+/// dances share fewer than 2 markers, have fewer than 2 keyposes in all, or were analysed in
+/// different pose spaces.
 Shared build_shared(const std::vector<Dance>& dances, const Options& options = {});
 
 /// result.json's `vocabulary` object (docs/output.md) of one dance, with its keypose poses.
