@@ -66,6 +66,7 @@ bench:
 	@bench/beats_vs_aubio --keypose build-bench/keypose
 	@bench/report_load --keypose build-bench/keypose --generator build-bench/bench/report_load_data \
 	  --work build-bench/report-load
+	@bench/compare_vs_analyze --build build-bench
 	@bench/e2e --build build-bench
 
 clean:
