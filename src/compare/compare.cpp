@@ -896,8 +896,10 @@ Result compare(const pipeline::AnalyzeResult& ref, const pipeline::AnalyzeResult
     const bool other_short = out.other.duration_s < out.ref.duration_s;
     out.warnings.push_back(
         std::string(other_short ? "OTHER" : "REF") + " is much shorter than " +
-        (other_short ? "REF" : "OTHER") + " (" + ::keypose::detail::to_text(out.other.duration_s) +
-        " s against " + ::keypose::detail::to_text(out.ref.duration_s) +
+        (other_short ? "REF" : "OTHER") + " (" +
+        ::keypose::detail::to_text(std::min(out.other.duration_s, out.ref.duration_s)) +
+        " s against " +
+        ::keypose::detail::to_text(std::max(out.other.duration_s, out.ref.duration_s)) +
         " s): only the keyposes that fall inside both are compared; the rest are missed (outside)");
   }
 

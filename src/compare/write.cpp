@@ -94,15 +94,25 @@ json document(const Result& r) {
       part_means[to_string(static_cast<Part>(p))] = s.part_mean_m[p];
   }
   char text[512];
-  std::snprintf(
-      text, sizeof text,
-      "%zu of %zu keyposes hit; on average %.0f ms %s (spread %.0f ms); pose off by %.0f mm on "
-      "average; score %.0f / 100 (%s)",
-      s.hits, s.keyposes, std::isfinite(s.mean_offset_s) ? 1000.0 * std::abs(s.mean_offset_s) : 0.0,
-      std::isfinite(s.mean_offset_s) && s.mean_offset_s < 0.0 ? "early" : "late",
-      std::isfinite(s.sd_offset_s) ? 1000.0 * s.sd_offset_s : 0.0,
-      std::isfinite(s.mean_pose_error_m) ? 1000.0 * s.mean_pose_error_m : 0.0, s.score,
-      s.grade.c_str());
+  if (std::isfinite(s.mean_offset_s) && std::isfinite(s.mean_pose_error_m)) {
+    const double mean_ms = std::round(1000.0 * std::abs(s.mean_offset_s));
+    char timing[96];
+    if (mean_ms == 0.0) {
+      std::snprintf(timing, sizeof timing, "on time on average");
+    } else {
+      std::snprintf(timing, sizeof timing, "on average %.0f ms %s", mean_ms,
+                    s.mean_offset_s < 0.0 ? "early" : "late");
+    }
+    std::snprintf(text, sizeof text,
+                  "%zu of %zu keyposes hit; %s (spread %.0f ms); pose off by %.0f mm on average; "
+                  "score %.0f / 100 (%s)",
+                  s.hits, s.keyposes, timing,
+                  std::isfinite(s.sd_offset_s) ? 1000.0 * s.sd_offset_s : 0.0,
+                  1000.0 * s.mean_pose_error_m, s.score, s.grade.c_str());
+  } else {  // nothing hit: no timing, no pose to speak of
+    std::snprintf(text, sizeof text, "%zu of %zu keyposes hit; score %.0f / 100 (%s)", s.hits,
+                  s.keyposes, s.score, s.grade.c_str());
+  }
   const Normalisation& n = r.normalisation;
   const Alignment& a = r.alignment;
   return {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -438,8 +439,18 @@ TEST(CompareBadInput, AMuchShorterOtherIsComparedOnTheOverlapWithAWarning) {
   }
   EXPECT_GT(outside, r.keyposes.size() / 2);
   EXPECT_GT(r.summary.hits, 5u);
-  // And the other way round.
+  // The other way round the warning names REF, with the shorter duration first.
   const Result back = compare(short_one, d.ref, Options{});
+  std::string said;
+  for (const auto& w : back.warnings) {
+    if (w.find("much shorter") != std::string::npos) said = w;
+  }
+  EXPECT_NE(said.find("REF is much shorter than OTHER ("), std::string::npos) << said;
+  const auto open = said.find('(');
+  ASSERT_NE(open, std::string::npos);
+  const double first_s = std::stod(said.substr(open + 1));
+  const double second_s = std::stod(said.substr(said.find("against ") + 8));
+  EXPECT_LT(first_s, second_s) << said;
   EXPECT_GT(back.summary.hits + 1, back.summary.keyposes);
 }
 
@@ -551,6 +562,21 @@ TEST(CompareWrite, JsonHoldsTheNamesTheChecksReadAndThePageItsData) {
        p = html.find("</script>", p + 1))
     ++closes;
   EXPECT_EQ(closes, 2u);
+}
+
+TEST(CompareWrite, TheSummaryLineSaysOnTimeAndNothingOfTimingWithoutHits) {
+  Result r = demo_pair().beats;
+  r.summary.mean_offset_s = -0.0003;  // rounds to 0 ms: neither early nor late
+  std::string text = nlohmann::json::parse(compare_json(r))["summary"]["text"];
+  EXPECT_NE(text.find("on time on average"), std::string::npos) << text;
+  r.summary.hits = 0;
+  r.summary.mean_offset_s = std::numeric_limits<double>::quiet_NaN();
+  r.summary.sd_offset_s = std::numeric_limits<double>::quiet_NaN();
+  r.summary.mean_pose_error_m = std::numeric_limits<double>::quiet_NaN();
+  text = nlohmann::json::parse(compare_json(r))["summary"]["text"];
+  EXPECT_EQ(text.find("late"), std::string::npos) << text;
+  EXPECT_EQ(text.find("pose off"), std::string::npos) << text;
+  EXPECT_NE(text.find("0 of "), std::string::npos) << text;
 }
 
 // ---- Real dances -----------------------------------------------------------------------------

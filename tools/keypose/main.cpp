@@ -702,8 +702,8 @@ int run_vocabulary(const VocabularyFlags& f) {
               count_of(v.sequence.size(), "keypose").c_str(), count_of(s.dances.size(), "dance").c_str(),
               count_of(s.markers.size(), "marker").c_str(), v.chosen_by.c_str(), v.silhouette);
   for (const auto& c : v.classes) {
-    std::printf("  %-4s %3zu members, spread %3.0f mm, exemplar %s keypose %zu\n", c.label.c_str(), c.members.size(),
-                1000.0 * c.spread_m, s.dances[s.dance_of[c.medoid]].name.c_str(), s.index_in_dance[c.medoid]);
+    std::printf("  %-4s %3zu %-7s, spread %3.0f mm, exemplar %s keypose %zu\n", c.label.c_str(), c.members.size(),
+                c.members.size() == 1 ? "member" : "members", 1000.0 * c.spread_m, s.dances[s.dance_of[c.medoid]].name.c_str(), s.index_in_dance[c.medoid]);
   }
   for (const auto& d : s.dances) {
     std::string missed;
@@ -1210,11 +1210,18 @@ int run_compare(CompareFlags& f) {
       n.points.size(), n.dropped_ref.size(), n.dropped_other.size(), n.body_scale,
       n.scale_from.c_str());
   std::printf("aligned  by %s: %s\n", r.alignment.method.c_str(), r.alignment.reason.c_str());
-  std::printf(
-      "keyposes %zu of %zu hit; offset %+.0f ms mean, %.0f ms spread; pose error %.0f mm mean\n",
-      s.hits, s.keyposes, 1000.0 * (std::isfinite(s.mean_offset_s) ? s.mean_offset_s : 0.0),
-      1000.0 * (std::isfinite(s.sd_offset_s) ? s.sd_offset_s : 0.0),
-      1000.0 * (std::isfinite(s.mean_pose_error_m) ? s.mean_pose_error_m : 0.0));
+  // Rounded before printing, so that −0.3 ms reads "+0 ms", not "-0 ms".
+  const auto ms = [](double v_s) { return std::round(1000.0 * v_s) + 0.0; };
+  char timing[96] = "no timing (no keypose hit)";
+  if (std::isfinite(s.mean_offset_s)) {
+    std::snprintf(timing, sizeof timing, "offset %+.0f ms mean, %.0f ms spread", ms(s.mean_offset_s),
+                  std::isfinite(s.sd_offset_s) ? ms(s.sd_offset_s) : 0.0);
+  }
+  char pose[64] = "no pose error (no keypose hit)";
+  if (std::isfinite(s.mean_pose_error_m)) {
+    std::snprintf(pose, sizeof pose, "pose error %.0f mm mean", 1000.0 * s.mean_pose_error_m);
+  }
+  std::printf("keyposes %zu of %zu hit; %s; %s\n", s.hits, s.keyposes, timing, pose);
   std::printf("score    %.0f / 100 (%s)\n", s.score, s.grade.c_str());
   std::printf("wrote    %s/compare.json, %s/compare.html\n", f.out.c_str(), f.out.c_str());
   return kExitOk;
