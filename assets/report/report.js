@@ -902,7 +902,12 @@
       seqIds.filter((c) => c >= 0).length + '"><rect x="0" y="0" width="' + W + '" height="1" fill="#f1f5f9"/>' + rects + '</svg>';
     host.appendChild(strip);
     if (beats.length <= 400 && classes.length <= 26) {
-      host.appendChild(el('p', { class: 'vocab-letters', text: beats }));
+      // One cell per beat, in the strip's own columns, so that each letter sits under its beat.
+      const letters = el('p', { class: 'vocab-letters' });
+      letters.style.gridTemplateColumns = 'repeat(' + W + ', 1fr)';
+      letters.style.fontSize = Math.max(6, Math.min(11, Math.floor(1100 / W))) + 'px';
+      for (const ch of beats) letters.appendChild(el('span', { text: ch }));
+      host.appendChild(letters);
     }
     // The class gallery.
     const html = [];

@@ -13,8 +13,13 @@ namespace keypose::python {
 void bind_vocabulary(py::module_& m) {
   m.def(
       "vocabulary",
-      [](const py::args& analyses, std::size_t classes, py::handle out) {
+      [](const py::args& analyses, long long classes, py::handle out) {
         if (analyses.empty()) throw OptionError("vocabulary(): give at least one analysis folder");
+        // As analyze(classes=…) and the CLI: a negative count is an option error, not a TypeError.
+        if (classes < 0) {
+          throw OptionError("--classes: must be 0 or a whole number up to the keyposes, got " +
+                            std::to_string(classes));
+        }
         std::vector<std::string> dirs;
         for (const auto& a : analyses) dirs.push_back(path_of(a, "analysis"));
         std::optional<std::string> out_path;
@@ -23,7 +28,7 @@ void bind_vocabulary(py::module_& m) {
         {
           py::gil_scoped_release release;
           vocab::Options o;
-          o.classes = classes;
+          o.classes = static_cast<std::size_t>(classes);
           o.validate();
           std::vector<vocab::Dance> dances;
           for (const auto& d : dirs) dances.push_back(vocab::read_analysis(d));

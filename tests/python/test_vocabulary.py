@@ -71,6 +71,8 @@ def test_refusals(demo, tmp_path):
         keypose.vocabulary(str(tmp_path))
     with pytest.raises(keypose.OptionError, match="--classes"):
         keypose.vocabulary(str(demo), classes=100000)
+    with pytest.raises(keypose.OptionError, match="--classes: must be 0 or a whole number"):
+        keypose.vocabulary(str(demo), classes=-1)
     with pytest.raises(keypose.OptionError):
         keypose.vocabulary()
     with pytest.raises(keypose.InputError, match="given twice"):
