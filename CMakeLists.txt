@@ -82,7 +82,7 @@ target_include_directories(keypose
 target_link_libraries(keypose
   PRIVATE $<BUILD_INTERFACE:keypose_warnings>
           Eigen3::Eigen nlohmann_json::nlohmann_json
-          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 PkgConfig::HTTPLIB Threads::Threads
+          PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::SQLITE3 PkgConfig::HTTPLIB PkgConfig::ASSIMP Threads::Threads
           ${OPENBLAS_SERIAL_LIBRARY})
 target_include_directories(keypose SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR})
 target_compile_definitions(keypose PRIVATE KEYPOSE_VERSION="${PROJECT_VERSION}")

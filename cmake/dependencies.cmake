@@ -10,6 +10,8 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.7.11)  # the study
 # `keypose study serve`: cpp-httplib. Debian builds it as a library (libcpp-httplib.so) whose
 # pkg-config file carries the feature macros the header must see (the class layouts depend on them).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
+# FBX, glTF 2.0 and Collada animations (src/io/animation.cpp): Debian's assimp.
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp>=5.2)
 find_path(HTTPLIB_HEADER_DIR httplib.h HINTS ${HTTPLIB_INCLUDEDIR} REQUIRED)
 if(KEYPOSE_FFT STREQUAL "fftw")
   pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f>=3.3)

@@ -344,26 +344,6 @@ class HierarchyParser {
   std::size_t renamed_count_ = 0;
 };
 
-/// Lower case, without a namespace prefix ("mixamorig:Hips") and without '_', '-', '.', blanks.
-std::string normalized(std::string_view name) {
-  const std::size_t colon = name.rfind(':');
-  if (colon != std::string_view::npos) name.remove_prefix(colon + 1);
-  std::string s;
-  for (const char c : name) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '_' || c == '-' || c == '.' || c == ' ') continue;
-    s += static_cast<char>(std::tolower(u));
-  }
-  return s;
-}
-
-std::optional<std::size_t> find_normalized(const std::vector<BvhJoint>& nodes, std::string_view key) {
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (!nodes[i].end_site && normalized(nodes[i].name) == key) return i;
-  }
-  return std::nullopt;
-}
-
 /// Relative width of a Frame Time's printed rounding below which it is taken as 1/n exactly.
 constexpr double kFrameTimeSnapPrecision = 1e-4;
 
@@ -792,54 +772,15 @@ motion::RawMotion bvh_motion(const BvhDocument& doc) {
   }
   raw.warnings.push_back(unit_warning);
 
-  // Body centre: the root, unless the root never moves and a hips/pelvis joint (else the first
-  // joint that moves) carries the trajectory.
-  auto moves = [&](std::size_t i) {
-    for (std::size_t f = 1; f < frames; ++f) {
-      for (std::size_t k = 0; k < 3; ++k) {
-        if (raw.positions[(f * points + i) * 3 + k] != raw.positions[i * 3 + k]) return true;
-      }
-    }
-    return false;
-  };
-  std::size_t centre = 0;
-  if (!moves(0)) {
-    std::optional<std::size_t> hips;
-    for (const char* key : {"hips", "hip", "pelvis"}) {
-      hips = find_normalized(nodes, key);
-      if (hips) break;
-    }
-    if (!hips) {
-      for (std::size_t i = 1; i < points && !hips; ++i) {
-        if (!nodes[i].end_site && moves(i)) hips = i;
-      }
-    }
-    if (hips) centre = *hips;
+  // Body centre and heading from the joints' names (shared with the animation reader).
+  {
+    std::vector<std::uint8_t> end_sites(points);
+    for (std::size_t i = 0; i < points; ++i) end_sites[i] = nodes[i].end_site ? 1 : 0;
+    const detail::Landmarks marks = detail::skeleton_landmarks(raw.names, end_sites, raw.positions, frames);
+    raw.centre_points = {marks.centre};
+    raw.heading_pair = marks.heading_pair;
   }
-  raw.centre_points = {centre};
-
-  // Heading: the hip joints across the pelvis, by their usual names.
-  static constexpr std::array<std::array<const char*, 2>, 11> kHipPairs = {{
-      {"leftupleg", "rightupleg"},
-      {"lefthip", "righthip"},
-      {"lhip", "rhip"},
-      {"hipl", "hipr"},
-      {"upperlegl", "upperlegr"},
-      {"leftupperleg", "rightupperleg"},
-      {"lupleg", "rupleg"},
-      {"leftthigh", "rightthigh"},
-      {"lthigh", "rthigh"},
-      {"thighl", "thighr"},
-      {"lfemur", "rfemur"},
-  }};
-  for (const auto& pair : kHipPairs) {
-    const auto l = find_normalized(nodes, pair[0]);
-    const auto r = find_normalized(nodes, pair[1]);
-    if (l && r) {
-      raw.heading_pair = std::array<std::size_t, 2>{*l, *r};
-      break;
-    }
-  }
+  const std::size_t centre = raw.centre_points.front();
 
   std::string order_list;
   for (const std::string& o : orders) order_list += (order_list.empty() ? "" : ", ") + o;

@@ -1,6 +1,7 @@
 #include "io/kinematics_internal.hpp"
 
 #include <charconv>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <system_error>
@@ -125,6 +126,71 @@ Eigen::Matrix3d axis_rotation(int axis, double radians) {
       break;
   }
   return r;
+}
+
+std::string normalized_joint_name(std::string_view name) {
+  const std::size_t colon = name.rfind(':');
+  if (colon != std::string_view::npos) name.remove_prefix(colon + 1);
+  std::string s;
+  for (const char c : name) {
+    if (c == '_' || c == '-' || c == '.' || c == ' ') continue;
+    s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return s;
+}
+
+Landmarks skeleton_landmarks(const std::vector<std::string>& names, const std::vector<std::uint8_t>& end_site,
+                             const std::vector<double>& positions, std::size_t frames) {
+  const std::size_t points = names.size();
+  Landmarks out;
+  if (points == 0) return out;
+  auto find = [&](std::string_view key) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < points; ++i) {
+      if (end_site[i] == 0 && normalized_joint_name(names[i]) == key) return i;
+    }
+    return std::nullopt;
+  };
+  auto moves = [&](std::size_t i) {
+    for (std::size_t f = 1; f < frames; ++f) {
+      for (std::size_t k = 0; k < 3; ++k) {
+        if (positions[(f * points + i) * 3 + k] != positions[i * 3 + k]) return true;
+      }
+    }
+    return false;
+  };
+  if (!moves(0)) {
+    std::optional<std::size_t> hips;
+    for (const char* key : {"hips", "hip", "pelvis"}) {
+      hips = find(key);
+      if (hips) break;
+    }
+    for (std::size_t i = 1; i < points && !hips; ++i) {
+      if (end_site[i] == 0 && moves(i)) hips = i;
+    }
+    if (hips) out.centre = *hips;
+  }
+  static constexpr std::array<std::array<const char*, 2>, 11> kHipPairs = {{
+      {"leftupleg", "rightupleg"},
+      {"lefthip", "righthip"},
+      {"lhip", "rhip"},
+      {"hipl", "hipr"},
+      {"upperlegl", "upperlegr"},
+      {"leftupperleg", "rightupperleg"},
+      {"lupleg", "rupleg"},
+      {"leftthigh", "rightthigh"},
+      {"lthigh", "rthigh"},
+      {"thighl", "thighr"},
+      {"lfemur", "rfemur"},
+  }};
+  for (const auto& pair : kHipPairs) {
+    const auto l = find(pair[0]);
+    const auto r = find(pair[1]);
+    if (l && r) {
+      out.heading_pair = std::array<std::size_t, 2>{*l, *r};
+      break;
+    }
+  }
+  return out;
 }
 
 }  // namespace keypose::io::detail

@@ -4,7 +4,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,6 +57,25 @@ std::string shown(std::string_view token);
 /// Right-handed rotation by `radians` about axis 0 (x), 1 (y) or 2 (z): counter-clockwise when
 /// seen from the positive axis, acting on column vectors (p' = R p).
 Eigen::Matrix3d axis_rotation(int axis, double radians);
+
+/// A joint name as the landmark search compares it: lower case, without a namespace prefix
+/// ("mixamorig:Hips" → "hips") and without '_', '-', '.' and blanks.
+std::string normalized_joint_name(std::string_view name);
+
+/// Where a skeleton's body centre and heading are, found from its joints' names.
+struct Landmarks {
+  std::size_t centre = 0;  ///< the point whose motion is the body's
+  std::optional<std::array<std::size_t, 2>> heading_pair;  ///< (left, right) hip joints
+};
+
+/// The landmarks of a skeleton's points (`names`, parents before children, the root first;
+/// `end_site` 1 for a leaf that is no joint of its own; `positions` frames × points × 3).
+/// Centre: the root, unless the root never moves and a joint named Hips/Hip/Pelvis (else the
+/// first joint that moves) carries the trajectory. Heading: the hip joints across the pelvis by
+/// their usual names (LeftUpLeg/RightUpLeg, LeftHip/RightHip, LHip/RHip, UpperLeg_L/UpperLeg_R,
+/// LeftThigh/RightThigh, lfemur/rfemur …), none when no pair is found.
+Landmarks skeleton_landmarks(const std::vector<std::string>& names, const std::vector<std::uint8_t>& end_site,
+                             const std::vector<double>& positions, std::size_t frames);
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadiansPerDegree = kPi / 180.0;

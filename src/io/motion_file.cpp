@@ -12,6 +12,7 @@
 #include "core/text_internal.hpp"
 #include "keypose/error.hpp"
 #include "keypose/io/amc.hpp"
+#include "keypose/io/animation.hpp"
 #include "keypose/io/bvh.hpp"
 #include "keypose/io/c3d.hpp"
 #include "keypose/io/dance_folder.hpp"
@@ -26,7 +27,8 @@ namespace {
 constexpr double kMaxRate_hz = 10000.0;    // ReadOptions::rate_hz range
 constexpr double kAmcDefaultRate_hz = 120.0;  // CMU's capture rate
 constexpr const char* kSupported =
-    "a dance folder (with skeletons.json), .c3d, .bvh, .amc (with its .asf), .trc or .csv";
+    "a dance folder (with skeletons.json), .c3d, .bvh, .amc (with its .asf), .trc, .csv, .fbx, "
+    ".gltf, .glb or .dae";
 
 std::string lower_extension(const fs::path& p) {
   std::string ext = p.extension().string();
@@ -48,8 +50,15 @@ const char* to_string(MotionFormat format) noexcept {
     case MotionFormat::amc: return "amc";
     case MotionFormat::trc: return "trc";
     case MotionFormat::csv: return "csv";
+    case MotionFormat::fbx: return "fbx";
+    case MotionFormat::gltf: return "gltf";
+    case MotionFormat::collada: return "collada";
   }
   return "?";
+}
+
+bool is_animation_format(MotionFormat format) noexcept {
+  return format == MotionFormat::fbx || format == MotionFormat::gltf || format == MotionFormat::collada;
 }
 
 MotionFormat detect_format(const std::string& path) {
@@ -66,6 +75,9 @@ MotionFormat detect_format(const std::string& path) {
   if (ext == ".amc") return MotionFormat::amc;
   if (ext == ".trc") return MotionFormat::trc;
   if (ext == ".csv") return MotionFormat::csv;
+  if (ext == ".fbx") return MotionFormat::fbx;
+  if (ext == ".gltf" || ext == ".glb") return MotionFormat::gltf;
+  if (ext == ".dae") return MotionFormat::collada;
   throw InputError(path + ": unsupported motion format" +
                    (ext.empty() ? std::string(" (no extension)") : " \"" + ext + "\"") +
                    "; supported: " + kSupported);
@@ -89,6 +101,9 @@ MotionFormat checked_format(const std::string& path, const ReadOptions& options)
   const MotionFormat format = detect_format(path);
   if (!options.asf_path.empty() && format != MotionFormat::amc) {
     throw OptionError("asf_path: a skeleton file goes with an .amc motion, not with " + path);
+  }
+  if (!options.take.empty() && !is_animation_format(format)) {
+    throw OptionError("take: an animation is chosen in an .fbx, .gltf, .glb or .dae file, not in " + path);
   }
   return format;
 }
@@ -119,6 +134,9 @@ motion::RawMotion read_motion(const std::string& path, const ReadOptions& option
       return raw;
     case MotionFormat::trc: raw = read_trc(path); break;
     case MotionFormat::csv: return read_csv(path, options.rate_hz);
+    case MotionFormat::fbx:
+    case MotionFormat::gltf:
+    case MotionFormat::collada: return read_animation(path, AnimationOptions{options.take, options.rate_hz});
   }
   if (options.rate_hz > 0.0 && options.rate_hz != raw.rate_hz) {
     raw.warnings.push_back("frame rate " + keypose::detail::shortest(options.rate_hz) +
@@ -137,10 +155,11 @@ BvhDocument read_as_bvh(const std::string& path, const ReadOptions& options) {
     return amc_to_bvh(path, options.rate_hz > 0.0 ? options.rate_hz : kAmcDefaultRate_hz,
                       options.asf_path);
   }
+  if (is_animation_format(format)) return animation_to_bvh(path, AnimationOptions{options.take, options.rate_hz});
   if (format != MotionFormat::bvh) {
     throw InputError(path + ": a " + std::string(to_string(format)) +
-                     " motion holds points, not a skeleton hierarchy: BVH is written from a .bvh "
-                     "or an .amc (with its .asf)");
+                     " motion holds points, not a skeleton hierarchy: BVH is written from a .bvh, "
+                     "an .amc (with its .asf), an .fbx, .gltf, .glb or .dae");
   }
   BvhDocument doc = read_bvh_document(path);
   if (options.rate_hz > 0.0 && options.rate_hz != doc.rate_hz()) {

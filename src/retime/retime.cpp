@@ -119,7 +119,8 @@ Result retime(const std::string& input, const Options& options) {
 
   // A skeleton whose channels cannot be resampled as rotations is refused before the analysis.
   std::optional<io::BvhDocument> doc;
-  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc) {
+  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc ||
+      io::is_animation_format(out.format)) {
     doc = io::read_as_bvh(motion_path, settings.options().read);
     (void)io::resample_bvh(*doc, {0.0}, doc->frame_time_s);
   }
@@ -277,7 +278,8 @@ Result retime(const std::string& input, const Options& options) {
     }
   }
 
-  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc) {
+  if (out.format == io::MotionFormat::bvh || out.format == io::MotionFormat::amc ||
+      io::is_animation_format(out.format)) {
     // A skeleton: its channels resampled (rotations as quaternions), its points from them.
     std::vector<double> times(out.source_frames.size());
     for (std::size_t i = 0; i < times.size(); ++i) times[i] = out.source_frames[i] * doc->frame_time_s;

@@ -39,7 +39,10 @@ const char* extension_of(io::MotionFormat f) {
     case io::MotionFormat::trc: return ".trc";
     case io::MotionFormat::csv: return ".csv";
     case io::MotionFormat::bvh:
-    case io::MotionFormat::amc: return ".bvh";  // an AMC is written as the BVH it converts to
+    case io::MotionFormat::amc:
+    case io::MotionFormat::fbx:
+    case io::MotionFormat::gltf:
+    case io::MotionFormat::collada: return ".bvh";  // a skeleton is written as the BVH it converts to
     case io::MotionFormat::dance_folder: return "";
   }
   return "";
