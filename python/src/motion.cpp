@@ -233,7 +233,8 @@ void bind_motion(py::module_& m) {
       [](py::handle path, const py::kwargs& kwargs) { return load(path_of(path, "path"), kwargs); },
       py::arg("path"),
       ("read_motion(path, **options) -> Motion\n\n"
-       "Reads any supported motion (dance folder, .c3d, .bvh, .amc, .trc, .csv) and prepares it: "
+       "Reads any supported motion (dance folder, .c3d, .bvh, .amc, .trc, .csv, .fbx, .gltf, .glb, "
+       ".dae) and prepares it: "
        "metres, y up, short gaps filled, frozen frames invalid (docs/formats.md). Raises InputError "
        "naming the file and where in it, OptionError for an option out of range.\n\nOptions (the "
        "long options of `keypose analyze`):\n" +
@@ -241,9 +242,10 @@ void bind_motion(py::module_& m) {
           .c_str());
   m.def(
       "read_raw_motion",
-      [](py::handle path, double rate_hz, py::object asf) {
+      [](py::handle path, double rate_hz, py::object asf, const std::string& take) {
         io::ReadOptions o;
         o.rate_hz = rate_hz;
+        o.take = take;
         if (!asf.is_none()) o.asf_path = path_of(asf, "asf");
         const std::string p = path_of(path, "path");
         std::shared_ptr<RawMotion> raw;
@@ -254,10 +256,11 @@ void bind_motion(py::module_& m) {
         }
         return Raw{std::move(raw)};
       },
-      py::arg("path"), py::arg("rate_hz") = 0.0, py::arg("asf") = py::none(),
-      "read_raw_motion(path, rate_hz=0.0, asf=None) -> RawMotion\n\n"
+      py::arg("path"), py::arg("rate_hz") = 0.0, py::arg("asf") = py::none(), py::arg("take") = "",
+      "read_raw_motion(path, rate_hz=0.0, asf=None, take=\"\") -> RawMotion\n\n"
       "Reads a motion as stored, without preparation (native units, axes and gaps). rate_hz (Hz): "
-      "for AMC or to override a wrong rate; 0 = the file's. asf: AMC skeleton file.");
+      "for AMC or to override a wrong rate; 0 = the file's. asf: AMC skeleton file. take: the "
+      "animation of an FBX, glTF or Collada file; \"\" = the first that moves a skeleton.");
   m.def(
       "prepare", [](const Raw& raw, const py::kwargs& kwargs) { return prepare_raw(*raw.raw, kwargs); },
       py::arg("raw"),

@@ -121,6 +121,9 @@ const std::vector<Spec>& specs() {
                        "replace a file's wrong rate; 0 = the file's"));
     t.push_back(path("asf", &AnalyzeSettings::asf, Group::read,
                      "AMC: the skeleton file; None = the .asf beside the .amc"));
+    t.push_back(text("take", &AnalyzeSettings::take, Group::read,
+                     "FBX, glTF, Collada: the animation to read, by the name `keypose info` lists; "
+                     "\"\" = the first that moves a skeleton"));
     t.push_back(text("dance_clock", &AnalyzeSettings::dance_clock, Group::read,
                      "dance folder: \"span\" (its frames spread over the song interval config.json "
                      "names) | \"nominal\" (exactly 25 Hz)"));

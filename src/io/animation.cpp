@@ -50,6 +50,9 @@ constexpr double kMaxRateHz = 10000.0;
 constexpr double kFallbackRateHz = 30.0;
 // A key lies on a grid when it is within this fraction of a step of a grid time.
 constexpr double kGridTolerance = 1e-3;
+// animation_to_bvh: a joint whose translation in its parent's frame changes by less than this
+// (centimetres: a micrometre) keeps it as an OFFSET, without position channels.
+constexpr double kStillCm = 1e-4;
 
 enum class Kind { fbx, gltf, collada };
 
@@ -937,7 +940,8 @@ BvhDocument animation_to_bvh(const std::string& path, const AnimationOptions& op
         const std::size_t p = f * points + static_cast<std::size_t>(smp.parent[k]);
         local_t[k][f] = rot[p].transpose() * (pos[i] - pos[p]);
       }
-      if ((local_t[k][f] - local_t[k][0]).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, local_t[k][0].norm())) {
+      // A translation that changes by less than a micrometre (float keys' rounding) is an OFFSET.
+      if ((local_t[k][f] - local_t[k][0]).cwiseAbs().maxCoeff() > kStillCm) {
         moving[k] = 1;
       }
     }

@@ -78,6 +78,7 @@ AnalyzeSettings settings_of_analysis(const fs::path& dir, std::string& motion,
   };
   num("rate_hz", s.rate_hz);
   word("asf_path", s.asf);
+  word("take", s.take);
   word("dance_clock", s.dance_clock);
   word("sync", s.sync);
   num("sync_search_s", s.sync_search_s);

@@ -97,6 +97,7 @@ AnalyzeOptions AnalyzeSettings::options() const {
   o.prepare.frozen_min_frames = frozen_min_frames;
   o.read.rate_hz = rate_hz;
   o.read.asf_path = asf;
+  o.read.take = take;
   if (!up_axis.empty()) o.prepare.up_axis = motion::parse_up_axis(up_axis);
   o.prepare.gap_fill = motion::parse_gap_fill(gap_fill);
   o.prepare.max_gap_s = max_gap_s;

@@ -336,6 +336,7 @@ std::string result_json(const pipeline::AnalyzeResult& r) {
       {"options",
        {{"rate_hz", num(o.read.rate_hz)},  // 0 = the file's
         {"asf_path", o.read.asf_path},
+        {"take", o.read.take},
         {"frozen_min_frames", o.prepare.frozen_min_frames},
         {"up_axis", o.prepare.up_axis ? ordered_json(motion::to_string(*o.prepare.up_axis)) : ordered_json(nullptr)},
         {"detect_up_axis", o.prepare.detect_up_axis},

@@ -96,21 +96,28 @@ CLI::Validator finite_number(bool positive, const std::string& words) {
 
 constexpr std::uint64_t kAnyCount = std::numeric_limits<std::uint64_t>::max();
 
+constexpr const char* kTakeHelp =
+    "FBX, glTF, Collada: the animation to read, by the name `keypose info` lists (facts.takes); "
+    "default: the first that moves a skeleton";
+
 // How a motion file is read: shared by analyze, info and convert.
 struct ReadFlags {
   double rate_hz = 0.0;
   std::string asf;
+  std::string take;
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("--rate-hz", rate_hz,
                    "Frame rate of the motion (Hz): for AMC, which stores none (default 120, CMU's), "
                    "or to replace a file's wrong rate");
     cmd.add_option("--asf", asf, "AMC: the skeleton file (default: the .asf beside the .amc)");
+    cmd.add_option("--take", take, kTakeHelp);
   }
   keypose::io::ReadOptions options() const {
     keypose::io::ReadOptions o;
     o.rate_hz = rate_hz;
     o.asf_path = asf;
+    o.take = take;
     return o;
   }
 };
@@ -132,6 +139,7 @@ struct AnalyzeFlags {
                      "Frame rate of the motion (Hz): for AMC, which stores none (default 120, CMU's), "
                      "or to replace a file's wrong rate");
       cmd.add_option("--asf", s.asf, "AMC: the skeleton file (default: the .asf beside the .amc)");
+      cmd.add_option("--take", s.take, kTakeHelp);
       cmd.add_option("--audio", s.audio, "Song file (WAV, FLAC, OGG, MP3); default: the song in a dance folder");
       cmd.add_option("--audio-offset-s", audio_offset_s,
                      "Song time (s) at which motion frame 0 plays; default: from the motion's files")
@@ -741,11 +749,12 @@ int run_convert_bvh(const std::string& in, const std::string& out, const Convert
   std::error_code ec;
   if (std::filesystem::exists(in, ec)) {
     const keypose::io::MotionFormat format = keypose::io::detect_format(in);
-    if (format != keypose::io::MotionFormat::bvh && format != keypose::io::MotionFormat::amc) {
+    if (format != keypose::io::MotionFormat::bvh && format != keypose::io::MotionFormat::amc &&
+        !keypose::io::is_animation_format(format)) {
       throw keypose::InputError(out + ": cannot write BVH from " + in + ": a " +
                                 keypose::io::to_string(format) +
                                 " motion holds points, not a skeleton hierarchy (BVH is written "
-                                "from a .bvh or an .amc with its .asf)");
+                                "from a .bvh, an .amc with its .asf, an .fbx, .gltf, .glb or .dae)");
     }
   }
   const keypose::io::BvhDocument doc = keypose::io::read_as_bvh(in, flags.read.options());
@@ -1132,7 +1141,7 @@ struct RetimeFlags {
 
   void add_to(CLI::App& cmd) {
     cmd.add_option("INPUT", input,
-                   "The dance: a motion with its song (a dance folder, .c3d, .bvh, .amc, .trc, .csv; --audio "
+                   "The dance: a motion with its song (a dance folder, .c3d, .bvh, .amc, .trc, .csv, .fbx, .gltf, .glb, .dae; --audio "
                    "for the song of a file) or a folder written by `keypose analyze`")
         ->required();
     auto* to = cmd.add_option("--to", options.to_song, "The new song (WAV, FLAC, OGG, MP3)");
@@ -1278,7 +1287,7 @@ static int run(int argc, char** argv) {
   AnalyzeFlags analyze_flags;
   analyze->add_option("MOTION", motion_path,
                       "A motion: dance folder (skeletons.json, config.json, audio.*), .c3d, .bvh, "
-                      ".amc (+ .asf), .trc or .csv")
+                      ".amc (+ .asf), .trc, .csv, .fbx, .gltf, .glb or .dae")
       ->required();
   analyze->add_option("--out", out_dir, "Output folder (created; files replaced all or nothing)")->required();
   analyze_flags.add_to(*analyze, true);
@@ -1292,7 +1301,7 @@ static int run(int argc, char** argv) {
   AnalyzeFlags score_flags;
   score->add_option("MOTION", score_path,
                     "A motion: dance folder (skeletons.json, config.json, audio.*), .c3d, .bvh, "
-                    ".amc (+ .asf), .trc or .csv")
+                    ".amc (+ .asf), .trc, .csv, .fbx, .gltf, .glb or .dae")
       ->required();
   score->add_option("--format", score_format, "Output: text | json")
       ->check(CLI::IsMember({"text", "json"}))
@@ -1331,7 +1340,7 @@ static int run(int argc, char** argv) {
               "units, up axis, gaps per marker, warnings, format facts");
   std::string info_path;
   ReadFlags info_flags;
-  info->add_option("MOTION", info_path, "A dance folder, .c3d, .bvh, .amc, .trc or .csv")->required();
+  info->add_option("MOTION", info_path, "A dance folder, .c3d, .bvh, .amc, .trc, .csv, .fbx, .gltf, .glb or .dae")->required();
   info_flags.add_to(*info);
 
   // convert
@@ -1339,8 +1348,8 @@ static int run(int argc, char** argv) {
       "convert", "Convert a motion by extension (.trc, .c3d, .csv): reads it raw and writes it raw");
   std::string convert_in, convert_out;
   ConvertFlags convert_flags;
-  convert->add_option("IN", convert_in, "A dance folder, .c3d, .bvh, .amc, .trc or .csv")->required();
-  convert->add_option("OUT", convert_out, "The file to write: .trc, .c3d, .csv, or .bvh from a .bvh or .amc (written all or nothing)")
+  convert->add_option("IN", convert_in, "A dance folder, .c3d, .bvh, .amc, .trc, .csv, .fbx, .gltf, .glb or .dae")->required();
+  convert->add_option("OUT", convert_out, "The file to write: .trc, .c3d, .csv, or .bvh from a .bvh, .amc, .fbx, .gltf, .glb or .dae (written all or nothing)")
       ->required();
   convert_flags.read.add_to(*convert);
   auto* y_up = convert->add_flag("--y-up", convert_flags.y_up,
@@ -1358,7 +1367,10 @@ static int run(int argc, char** argv) {
       "--y-up changes the numbers, by a rotation. TRC and CSV do not record the up axis (readers\n"
       "assume y and `keypose analyze` checks it against the data); CSV names its unit in its\n"
       "columns (LFHD_x_mm). BVH is written from a .bvh (the same hierarchy, channels, values and\n"
-      "Frame Time) or an .amc with its .asf (docs/formats.md, \"AMC → BVH\"), never from points.");
+      "Frame Time), an .amc with its .asf (docs/formats.md, \"AMC → BVH\") or an .fbx, .gltf, .glb\n"
+      "or .dae (its skeleton and take, in centimetres with y up: docs/formats.md, \"Animation\n"
+      "files\"), never from points. From an animation file the points are its joints in metres\n"
+      "(read through assimp).");
 
   // compare
   auto* compare = app.add_subcommand(

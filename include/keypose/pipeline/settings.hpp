@@ -18,6 +18,7 @@ struct AnalyzeSettings {
   // Reading the motion.
   double rate_hz = io::ReadOptions{}.rate_hz;  ///< --rate-hz: frame rate, Hz; 0 = the file's
   std::string asf;                             ///< --asf: AMC skeleton; "" = beside the .amc
+  std::string take;                            ///< --take: FBX/glTF/Collada animation; "" = the first
   std::string dance_clock = io::to_string(io::DanceClock::span);  ///< --dance-clock: span | nominal
   // The song.
   std::string audio;                     ///< --audio: song file; "" = the one beside the motion
@@ -63,6 +64,7 @@ struct AnalyzeSettings {
   void for_each(F&& f) const {
     f("rate_hz", rate_hz);
     f("asf", asf);
+    f("take", take);
     f("dance_clock", dance_clock);
     f("audio", audio);
     f("audio_offset_s", audio_offset_s);
