@@ -755,6 +755,8 @@ void configure(Assimp::Importer& imp) {
   imp.SetPropertyBool(AI_CONFIG_IMPORT_FBX_READ_MATERIALS, false);
   imp.SetPropertyBool(AI_CONFIG_IMPORT_FBX_READ_TEXTURES, false);
   imp.SetPropertyBool(AI_CONFIG_IMPORT_FBX_READ_ALL_MATERIALS, false);
+  // Collada nodes by their names (Blender's bone names), not their ids ("Armature_Hips").
+  imp.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);
 }
 
 Scene checked_scene(const aiScene* s, const Assimp::Importer& imp, const std::string& name, Kind kind) {

@@ -354,7 +354,7 @@ TEST(AnimationModels, AnimatedFbxGltfAndColladaTestModelsRead) {
   {
     const motion::RawMotion m = read_motion((kModels / "Collada/box_nested_animation.dae").string());
     EXPECT_EQ(m.format, "collada");
-    EXPECT_EQ(m.names, (std::vector<std::string>{"Armature_Bone"}));
+    EXPECT_EQ(m.names, (std::vector<std::string>{"Bone"}));  // Collada names, not ids
     EXPECT_DOUBLE_EQ(m.rate_hz, 24.0);
     EXPECT_EQ(m.frames, 40u);
   }
