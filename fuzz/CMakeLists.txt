@@ -2,7 +2,7 @@
 # fuzz/<name>_fuzz.cpp → build-fuzz/fuzz/keypose_fuzz_<name>; `scripts/fuzz` builds and runs them.
 # KEYPOSE_FUZZ=ON (top-level CMakeLists.txt) has instrumented every target of the build already.
 set(KEYPOSE_FUZZ_TARGETS c3d bvh amc trc csv dance_folder study study_create server audio weights
-    beat_annotations manifest batch_record study_db)
+    beat_annotations manifest batch_record study_db animation)
 add_custom_target(keypose_fuzz)
 foreach(name IN LISTS KEYPOSE_FUZZ_TARGETS)
   add_executable(keypose_fuzz_${name} ${name}_fuzz.cpp)

@@ -509,7 +509,9 @@ Sampled sample(Scene& sc, const AnimationOptions& options) {
       if (node.channel != nullptr) rigid.push_back(node.name);
       continue;
     }
-    if (node.channel != nullptr || node.bone) in[i] = 1;
+    // The scene's root is a joint only when the take moves it (assimp's Collada reader lists it
+    // among a mesh's bones).
+    if (node.channel != nullptr || (node.bone && node.parent >= 0)) in[i] = 1;
   }
   std::size_t joints = 0;
   for (auto v : in) joints += v;
