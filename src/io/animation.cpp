@@ -344,10 +344,15 @@ Vector3d vector_at(const aiVectorKey* keys, unsigned n, double t) {
   return Vector3d(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.z + u * (b.z - a.z));
 }
 
+// A key's rotation, normalised. One that is no rotation (not finite, or zero) is NaN: the points
+// it moves become gaps rather than take a rotation the file does not state.
 Quaterniond quat(const aiQuaternion& q) {
   Quaterniond out(q.w, q.x, q.y, q.z);
   const double n = out.norm();
-  if (!(n > 0.0) || !std::isfinite(n)) return Quaterniond::Identity();
+  if (!(n > 0.0) || !std::isfinite(n)) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return Quaterniond(nan, nan, nan, nan);
+  }
   out.coeffs() /= n;
   return out;
 }
@@ -592,6 +597,11 @@ Sampled sample(Scene& sc, const AnimationOptions& options) {
     }
   } else if (key_rate > 0.0) {
     out.rate_hz = key_rate;
+  } else if (times.size() < 2) {
+    out.rate_hz = kFallbackRateHz;
+    out.rule = "assumed";
+    sc.warnings.push_back("the take " + in_quotes(sc.takes[take].name) + " has keys at one time only: one frame (" +
+                          shortest(kFallbackRateHz) + " Hz assumed)");
   } else {
     out.rate_hz = kFallbackRateHz;
     out.rule = "assumed";

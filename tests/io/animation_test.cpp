@@ -290,6 +290,27 @@ TEST(AnimationGltf, NoSkeletalAnimationIsRefusedSayingWhatTheFileHolds) {
   }
 }
 
+TEST(AnimationGltf, ARotationKeyThatIsNoRotationMakesGapsAndOneKeyTimeIsOneFrame) {
+  TempDir tmp;
+  // Hips turns from the identity to a zero "quaternion": Spine, which the turn moves, has no
+  // position from then on; Hips itself stays where its translation puts it.
+  GltfAnimation bad = walk();
+  bad.channels[1].values = {0, 0, 0, 1, 0, 0, 0, 0};
+  const motion::RawMotion m = read_motion(write_gltf(tmp.path(), "zero", two_joints(), {bad}));
+  ASSERT_EQ(m.frames, 3u);
+  EXPECT_TRUE(std::isfinite(point(m, 2, 0)[0]));
+  EXPECT_TRUE(std::isfinite(point(m, 0, 1)[0]));
+  EXPECT_TRUE(std::isnan(point(m, 1, 1)[0]));
+  EXPECT_TRUE(std::isnan(point(m, 2, 1)[0]));
+
+  // (assimp gives a channel without rotation or scale keys one at time 0: a pose at 0.)
+  GltfAnimation one{"pose", {{0, "translation", {0}, {0, 1, 0}}}};
+  const motion::RawMotion p = read_motion(write_gltf(tmp.path(), "one", two_joints(), {one}));
+  EXPECT_EQ(p.frames, 1u);
+  ASSERT_EQ(p.warnings.size(), 1u);
+  EXPECT_THAT(p.warnings.front(), HasSubstr("keys at one time only: one frame"));
+}
+
 TEST(AnimationFiles, WhatAssimpCannotReadIsAnInputErrorNamingTheFile) {
   TempDir tmp;
   const std::vector<std::pair<std::string, std::string>> cases = {
