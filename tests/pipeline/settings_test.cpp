@@ -58,6 +58,7 @@ TEST(AnalyzeSettings, EveryFieldReachesItsOption) {
   AnalyzeSettings s;
   s.rate_hz = 60.0;
   s.asf = "a.asf";
+  s.take = "Take 001";
   s.audio = "song.wav";
   s.audio_offset_s = 1.5;
   s.frozen_min_frames = 0;
@@ -82,6 +83,7 @@ TEST(AnalyzeSettings, EveryFieldReachesItsOption) {
   const AnalyzeOptions o = s.options();
   EXPECT_EQ(o.read.rate_hz, 60.0);
   EXPECT_EQ(o.read.asf_path, "a.asf");
+  EXPECT_EQ(o.read.take, "Take 001");
   EXPECT_EQ(o.audio_path, "song.wav");
   EXPECT_EQ(o.audio_offset_s, 1.5);
   EXPECT_EQ(o.prepare.frozen_min_frames, 0u);
