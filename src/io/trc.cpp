@@ -5,11 +5,13 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <string_view>
 #include <system_error>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "core/atomic_file_internal.hpp"
@@ -126,6 +128,58 @@ std::vector<std::string_view> header_fields(std::string_view line) {
   for (auto& s : f) s = trim(s);
   while (!f.empty() && f.back().empty()) f.pop_back();
   return f;
+}
+
+// Fields of the keys or the values line: header_fields, and a field holding spaces split at
+// them too (a line written with spaces, or a tab missing between two keys). A blank field stays
+// one blank field: it is an absent value, or padding.
+std::vector<std::string_view> header_tokens(std::string_view line) {
+  std::vector<std::string_view> out;
+  for (const std::string_view field : header_fields(line)) {
+    if (field.find(' ') == std::string_view::npos) {
+      out.push_back(field);
+      continue;
+    }
+    for (const std::string_view t : split(field, ' ')) {
+      if (!t.empty()) out.push_back(t);
+    }
+  }
+  return out;
+}
+
+// The PathFileType line's parts: the keyword, then any run of spaces and tabs before each of the
+// version and the coordinates ("PathFileType  4\t(X/Y/Z)" as OpenSim's tools write it), then
+// the name up to the next tab (a Windows path holds spaces). Nullopt when the line does not start
+// with the keyword.
+struct PathFileTypeLine {
+  std::string_view version, coordinates, name;
+};
+std::optional<PathFileTypeLine> path_file_type(std::string_view line) {
+  constexpr std::string_view kKeyword = "PathFileType";
+  line = trim(line);
+  if (line.size() < kKeyword.size() || !iequals(line.substr(0, kKeyword.size()), kKeyword))
+    return std::nullopt;
+  line.remove_prefix(kKeyword.size());
+  if (!line.empty() && line.front() != ' ' && line.front() != '\t')
+    return std::nullopt;  // "PathFileTypes"
+  const auto word = [&line]() {
+    const auto b = line.find_first_not_of(" \t");
+    if (b == std::string_view::npos) {
+      line = {};
+      return std::string_view{};
+    }
+    line.remove_prefix(b);
+    const auto e = line.find_first_of(" \t");
+    const std::string_view w = line.substr(0, e);
+    line.remove_prefix(e == std::string_view::npos ? line.size() : e);
+    return w;
+  };
+  PathFileTypeLine out;
+  out.version = word();
+  out.coordinates = word();
+  const auto b = line.find_first_not_of(" \t");
+  if (b != std::string_view::npos) out.name = trim(line.substr(b, line.find('\t', b) - b));
+  return out;
 }
 
 std::optional<motion::LengthUnit> parse_unit(std::string_view u) {
@@ -256,14 +310,18 @@ class TrcReader {
 
   void read_header() {
     std::string_view line = require_line("the PathFileType line");
-    std::vector<std::string_view> f = header_fields(line);
-    if (!f.empty() && iequals(f[0], "PathFileType")) {
-      if (f.size() > 1) raw_.facts.emplace_back("PathFileType", std::string(f[1]));
-      if (f.size() > 2) raw_.facts.emplace_back("PathFileType_coordinates", std::string(f[2]));
-      if (f.size() > 3) raw_.facts.emplace_back("PathFileType_name", std::string(f[3]));
-      line = require_line("the header keys line (DataRate, CameraRate, NumFrames, NumMarkers, Units, …)");
-      f = header_fields(line);
+    if (const auto first = path_file_type(line)) {
+      if (!first->version.empty())
+        raw_.facts.emplace_back("PathFileType", std::string(first->version));
+      if (!first->coordinates.empty()) {
+        raw_.facts.emplace_back("PathFileType_coordinates", std::string(first->coordinates));
+      }
+      if (!first->name.empty())
+        raw_.facts.emplace_back("PathFileType_name", std::string(first->name));
+      line = require_line(
+          "the header keys line (DataRate, CameraRate, NumFrames, NumMarkers, Units, …)");
     }
+    std::vector<std::string_view> f = header_tokens(line);
     const bool keys_line = std::any_of(f.begin(), f.end(), [](std::string_view k) {
       return iequals(k, "DataRate") || iequals(k, "CameraRate");
     });
@@ -272,21 +330,20 @@ class TrcReader {
                        "CameraRate, NumFrames, NumMarkers, Units, …), found ") +
            shown(trim(line)));
     }
-    const std::vector<std::string_view> keys = f;
     const std::size_t keys_line_no = lines_.number();
 
     line = require_line("the header values line under DataRate, CameraRate, …");
     const std::size_t values_line_no = lines_.number();
-    const std::vector<std::string_view> values = header_fields(line);
+    const std::vector<std::string_view> values = header_tokens(line);
     if (!values.empty() && iequals(values[0], "Frame#")) {
       fail("expected the header values under the keys of line " + std::to_string(keys_line_no) +
            ", found the marker names line");
     }
     std::optional<double> data_rate, camera_rate, num_frames, num_markers;
     bool units_given = false;
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      const std::string_view key = keys[i];
-      const std::string_view value = i < values.size() ? values[i] : std::string_view{};
+    for (const auto& pair : pair_keys(f, values, keys_line_no)) {
+      const std::string_view key = pair.first;
+      const std::string_view value = pair.second;
       raw_.facts.emplace_back(std::string(key), std::string(value));
       auto rate = [&]() -> std::optional<double> {
         if (value.empty()) return std::nullopt;
@@ -308,7 +365,10 @@ class TrcReader {
       } else if (iequals(key, "Units")) {
         if (value.empty()) continue;
         const auto unit = parse_unit(value);
-        if (!unit) fail("Units: expected mm, cm or m, found " + shown(value));
+        if (!unit) {
+          fail("Units: expected mm, cm or m, found " + shown(value) +
+               " (spelt out is read too: millimeters, metres, …)");
+        }
         raw_.unit = *unit;
         units_given = true;
       }
@@ -349,6 +409,43 @@ class TrcReader {
     } else {
       pending_ = line;
     }
+  }
+
+  // The keys line's keys with the values line's values. Positionally when every value sits
+  // under a key: the usual layout, where a blank value is an absent one (NumFrames left empty)
+  // and blank fields between keys are padding with blank values under them. Else, when both
+  // lines hold as many non-blank fields, in order: OpenSim's reading, which takes runs of tabs
+  // as one separator, so the two lines' runs need not line up. Else the file is refused: no
+  // pairing explains it.
+  std::vector<std::pair<std::string_view, std::string_view>> pair_keys(
+      const std::vector<std::string_view>& keys, const std::vector<std::string_view>& values,
+      std::size_t keys_line_no) const {
+    std::vector<std::pair<std::string_view, std::string_view>> out;
+    std::optional<std::size_t> stray;  // a value under no key, by position
+    for (std::size_t i = 0; i < values.size() && !stray; ++i) {
+      if (!values[i].empty() && (i >= keys.size() || keys[i].empty())) stray = i;
+    }
+    if (!stray) {
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (!keys[i].empty())
+          out.emplace_back(keys[i], i < values.size() ? values[i] : std::string_view{});
+      }
+      return out;
+    }
+    std::vector<std::string_view> k, v;
+    std::copy_if(keys.begin(), keys.end(), std::back_inserter(k),
+                 [](std::string_view s) { return !s.empty(); });
+    std::copy_if(values.begin(), values.end(), std::back_inserter(v),
+                 [](std::string_view s) { return !s.empty(); });
+    if (k.size() != v.size()) {
+      fail("the values do not line up with the keys of line " + std::to_string(keys_line_no) +
+           ": " + std::to_string(v.size()) + " values for " + std::to_string(k.size()) +
+           " keys, and the value " + shown(values[*stray]) + " (field " +
+           std::to_string(*stray + 1) + ") sits under " +
+           (*stray < keys.size() ? "a blank field of the keys line" : "no key"));
+    }
+    for (std::size_t i = 0; i < k.size(); ++i) out.emplace_back(k[i], v[i]);
+    return out;
   }
 
   void read_names(std::string_view line) {
@@ -396,11 +493,21 @@ class TrcReader {
       fail("expected Frame#, Time and the coordinates, separated by tabs, found " + shown(trim(line)));
     }
     double frame_no = 0.0, time = 0.0;
-    if (!parse_number(f[0], frame_no)) fail("Frame#: expected a number, found " + shown(trim(f[0])));
+    if (!parse_number(f[0], frame_no) || !std::isfinite(frame_no) ||
+        frame_no != std::floor(frame_no) || std::abs(frame_no) > kMaxCount) {
+      fail("Frame#: expected a whole number, found " + shown(trim(f[0])));
+    }
     if (!parse_number(f[1], time) || !std::isfinite(time)) {
       fail("Time: expected a number of seconds, found " + shown(trim(f[1])));
     }
-    if (raw_.frames == 0) first_frame_no_ = frame_no;
+    if (raw_.frames == 0) {
+      first_frame_no_ = frame_no;
+    } else if (frame_no != last_frame_no_ + 1.0 && !frame_jump_) {
+      frame_jump_ = "data line " + std::to_string(raw_.frames + 1) + " (line " +
+                    std::to_string(lines_.number()) + ") has Frame# " + shortest(frame_no) +
+                    " after " + shortest(last_frame_no_);
+    }
+    last_frame_no_ = frame_no;
     std::size_t extra = 0;
     for (std::size_t j = 2 + 3 * n; j < f.size(); ++j) {
       if (!trim(f[j]).empty()) ++extra;
@@ -465,6 +572,10 @@ class TrcReader {
       raw_.warnings.push_back(std::to_string(short_rows_) +
                               " data lines end before the last marker: the rest read as missing");
     }
+    if (frame_jump_) {
+      raw_.warnings.push_back("Frame# does not count up by one: " + *frame_jump_ +
+                              "; the lines are read in the file's order, at the rate");
+    }
     raw_.first_time_s = times_.front();
     raw_.facts.emplace_back("first_frame_number", shortest(first_frame_no_));
     // The time column is often rounded to 3 decimals: allow that, or a quarter frame.
@@ -490,6 +601,8 @@ class TrcReader {
   std::optional<std::string_view> pending_;
   std::vector<double> times_;
   double first_frame_no_ = 1.0;
+  double last_frame_no_ = 0.0;
+  std::optional<std::string> frame_jump_;  // the first line whose Frame# is not the last + 1
   std::size_t short_rows_ = 0;
 };
 

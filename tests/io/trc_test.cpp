@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "keypose/error.hpp"
@@ -179,6 +181,214 @@ TEST(TrcShared, CsvRoundTrip) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Issue 20: the header variants that OpenSim's and Pose2Sim's own tools write, derived here from
+// the shared files by rewriting their header (never copied from anywhere). Each must read as the
+// file it came from: the same frames, rate, names, unit, first time, positions bit for bit, and
+// the same warnings.
+
+// The lines of a text (split at '\n', kept as written otherwise).
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) {
+      out.push_back(text.substr(start));
+      break;
+    }
+    out.push_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
+
+std::string join_lines(const std::vector<std::string>& lines) {
+  std::string out;
+  for (const auto& l : lines) out += l + "\n";
+  return out;
+}
+
+// The non-blank tab-separated fields of a header line, trimmed of spaces.
+std::vector<std::string> nonblank_fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= line.size()) {
+    std::size_t end = line.find('\t', start);
+    if (end == std::string::npos) end = line.size();
+    std::string f = line.substr(start, end - start);
+    const auto b = f.find_first_not_of(' ');
+    if (b != std::string::npos) out.push_back(f.substr(b, f.find_last_not_of(' ') - b + 1));
+    start = end + 1;
+  }
+  return out;
+}
+
+std::string joined(const std::vector<std::string>& fields, const std::string& sep) {
+  std::string out;
+  for (std::size_t i = 0; i < fields.size(); ++i) out += (i ? sep : "") + fields[i];
+  return out;
+}
+
+// The header of a shared TRC: line 1 PathFileType, 2 keys, 3 values, 4 names, then the rest.
+struct TrcVariant {
+  const char* name;
+  void (*edit)(std::vector<std::string>& lines);
+};
+
+// The data lines of a shared file: after the names and labels lines, not blank.
+template <class F>
+void for_each_data_line(std::vector<std::string>& lines, F&& f) {
+  for (std::size_t i = 5; i < lines.size(); ++i) {
+    if (lines[i].find_first_not_of("\t\r ") == std::string::npos) continue;
+    f(lines[i]);
+  }
+}
+
+void renumber_frames(std::vector<std::string>& lines, long first) {
+  long k = first;
+  for_each_data_line(lines,
+                     [&](std::string& l) { l = std::to_string(k++) + l.substr(l.find('\t')); });
+}
+
+void spell_out_units(std::vector<std::string>& lines) {
+  std::vector<std::string> keys = nonblank_fields(lines[1]), values = nonblank_fields(lines[2]);
+  for (std::size_t i = 0; i < keys.size() && i < values.size(); ++i) {
+    if (keys[i] != "Units") continue;
+    if (values[i] == "mm") {
+      values[i] = "millimeters";
+    } else if (values[i] == "m") {
+      values[i] = "meters";
+    } else {
+      ADD_FAILURE() << "unit " << values[i];
+    }
+  }
+  lines[2] = joined(values, "\t");
+}
+
+const TrcVariant kToolVariants[] = {
+    {"PathFileType, two spaces, 4, a tab",
+     [](std::vector<std::string>& l) {
+       l[0] = "PathFileType  " + l[0].substr(l[0].find('\t') + 1);
+     }},
+    {"PathFileType, two spaces and a tab before 4",
+     [](std::vector<std::string>& l) {
+       l[0] = "PathFileType  \t" + l[0].substr(l[0].find('\t') + 1);
+     }},
+    {"PathFileType with spaces only",
+     [](std::vector<std::string>& l) { l[0] = "PathFileType 4 (X/Y/Z) somewhere.trc"; }},
+    {"keys and values two tabs apart, lined up",
+     [](std::vector<std::string>& l) {
+       l[1] = joined(nonblank_fields(l[1]), "\t\t");
+       l[2] = joined(nonblank_fields(l[2]), "\t\t");
+     }},
+    {"keys one tab apart, values three",
+     [](std::vector<std::string>& l) {
+       l[1] = joined(nonblank_fields(l[1]), "\t");
+       l[2] = joined(nonblank_fields(l[2]), "\t\t\t");
+     }},
+    {"keys runs of tabs, values one tab apart, both padded",
+     [](std::vector<std::string>& l) {
+       l[1] = "\t" + joined(nonblank_fields(l[1]), "\t\t\t") + "\t\t";
+       l[2] = joined(nonblank_fields(l[2]), "\t") + "\t\t\t\t";
+     }},
+    {"keys and values separated by spaces",
+     [](std::vector<std::string>& l) {
+       l[1] = joined(nonblank_fields(l[1]), " ");
+       l[2] = joined(nonblank_fields(l[2]), "   ");
+     }},
+    {"Frame# from 101", [](std::vector<std::string>& l) { renumber_frames(l, 101); }},
+    {"Frame# from 0", [](std::vector<std::string>& l) { renumber_frames(l, 0); }},
+    {"Frame# from -5", [](std::vector<std::string>& l) { renumber_frames(l, -5); }},
+    {"units spelled out", spell_out_units},
+    {"all of them (as the tools write)",
+     [](std::vector<std::string>& l) {
+       l[0] = "PathFileType  " + l[0].substr(l[0].find('\t') + 1);
+       spell_out_units(l);
+       l[1] = joined(nonblank_fields(l[1]), "\t\t");
+       l[2] = joined(nonblank_fields(l[2]), "\t\t\t");
+       renumber_frames(l, 2400);
+     }},
+    {"CRLF",
+     [](std::vector<std::string>& l) {
+       for (auto& line : l) line += "\r";
+     }},
+    {"byte-order mark", [](std::vector<std::string>& l) { l[0] = "\xEF\xBB\xBF" + l[0]; }},
+};
+
+// Facts that the variants must keep: the header's keys and values, not the first line's parts.
+std::vector<std::pair<std::string, std::string>> header_facts(const motion::RawMotion& raw) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& f : raw.facts) {
+    if (f.first.rfind("PathFileType", 0) == 0 || f.first == "first_frame_number") continue;
+    out.push_back(f);
+  }
+  return out;
+}
+
+TEST(TrcShared, ToolHeaderVariantsReadAsTheOriginal) {
+  KEYPOSE_REQUIRE_SHARED(dir, "motion/trc");
+  TempDir tmp;
+  std::size_t compared = 0;
+  for (const auto& s : kShared) {
+    const motion::RawMotion original = read_trc((dir / s.file).string());
+    const std::vector<std::string> lines = split_lines(test::read_text(dir / s.file));
+    for (const auto& v : kToolVariants) {
+      SCOPED_TRACE(std::string(s.file) + ": " + v.name);
+      std::vector<std::string> edited = lines;
+      v.edit(edited);
+      const fs::path p = tmp / (std::string("variant_") + s.file);
+      write_text(p, join_lines(edited));
+      const motion::RawMotion raw = read_trc(p.string());
+      EXPECT_EQ(raw.frames, original.frames);
+      EXPECT_EQ(raw.rate_hz, original.rate_hz);
+      EXPECT_EQ(raw.names, original.names);
+      EXPECT_EQ(raw.unit, original.unit);
+      EXPECT_TRUE(raw.unit_stated);
+      EXPECT_EQ(raw.first_time_s, original.first_time_s);
+      expect_same_positions(raw.positions, original.positions);
+      EXPECT_EQ(raw.warnings, original.warnings);
+      if (std::string(v.name) != "units spelled out" && std::string(v.name).rfind("all", 0) != 0) {
+        EXPECT_EQ(header_facts(raw), header_facts(original));
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, std::size(kShared) * std::size(kToolVariants));
+}
+
+// The first line's parts, whatever the blanks between them.
+TEST(TrcShared, PathFileTypeFactsThroughSpaces) {
+  KEYPOSE_REQUIRE_SHARED(dir, "motion/trc");
+  TempDir tmp;
+  std::vector<std::string> lines =
+      split_lines(test::read_text(dir / "opensim_gait2354_subject01_walk1.trc"));
+  lines[0] = "PathFileType  4\t(X/Y/Z)\tsubject01_walk1.trc";
+  write_text(tmp / "w.trc", join_lines(lines));
+  const motion::RawMotion raw = read_trc((tmp / "w.trc").string());
+  auto fact = [&](const std::string& k) -> std::string {
+    for (const auto& [key, value] : raw.facts) {
+      if (key == k) return value;
+    }
+    return "<absent>";
+  };
+  EXPECT_EQ(fact("PathFileType"), "4");
+  EXPECT_EQ(fact("PathFileType_coordinates"), "(X/Y/Z)");
+  EXPECT_EQ(fact("PathFileType_name"), "subject01_walk1.trc");
+  // A Windows path with spaces stays one name (the Hamner file's first line).
+  const motion::RawMotion hamner =
+      read_trc((dir / "opensim_hamner_subject02_running.trc").string());
+  bool found = false;
+  for (const auto& [key, value] : hamner.facts) {
+    if (key == "PathFileType_name") {
+      found = true;
+      EXPECT_THAT(value, HasSubstr("Documents and Settings"));
+      EXPECT_THAT(value, HasSubstr("running_3001_smoothed.trc"));
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Crafted files. Layout of the default text (line numbers matter to the error tests):
 //   1 PathFileType, 2 keys, 3 values, 4 names, 5 X1 Y1 Z1, 6 blank, 7.. data.
 struct TrcText {
@@ -285,6 +495,108 @@ TEST(Trc, HeaderVariantsDecodeAlike) {
     EXPECT_EQ(raw.rate_hz, 100.0);
     EXPECT_EQ(raw.positions, kCraftedPositions);
     EXPECT_TRUE(raw.warnings.empty()) << raw.warnings.front();
+  }
+}
+
+// Issue 20: the variants of OpenSim's and Pose2Sim's tools, without the shared data.
+TEST(Trc, ToolHeaderVariantsDecodeAlike) {
+  struct Variant {
+    const char* name;
+    void (*edit)(TrcText&);
+  };
+  const Variant variants[] = {
+      {"PathFileType, two spaces, 4, a tab",
+       [](TrcText& t) { t.path_line = "PathFileType  4\t(X/Y/Z)\tcrafted.trc"; }},
+      {"PathFileType, spaces and tabs everywhere",
+       [](TrcText& t) {
+         t.path_line = " PathFileType \t  4 \t\t(X/Y/Z)\t\t crafted file.trc\t\t";
+       }},
+      {"PathFileType alone", [](TrcText& t) { t.path_line = "PathFileType"; }},
+      {"keys and values two tabs apart",
+       [](TrcText& t) {
+         t.keys =
+             "DataRate\t\tCameraRate\t\tNumFrames\t\tNumMarkers\t\tUnits\t\tOrigDataRate\t\tOrigDat"
+             "aStartFrame\t\tOrigNumFrames";
+         t.values = "100\t\t100\t\t3\t\t2\t\tmm\t\t100\t\t1\t\t3";
+       }},
+      {"keys one tab apart, values runs of tabs",
+       [](TrcText& t) { t.values = "100\t\t\t100\t\t3\t\t\t\t2\tmm\t\t100\t\t1\t\t3\t\t"; }},
+      {"keys runs of tabs, values one apart",
+       [](TrcText& t) {
+         t.keys =
+             "\tDataRate\t\t\tCameraRate\t\tNumFrames\tNumMarkers\t\t\t\tUnits\t\tOrigDataRate\tOri"
+             "gDataStartFrame\t\tOrigNumFrames";
+       }},
+      {"NumFrames blank, lined up", [](TrcText& t) { t.values = "100\t100\t\t2\tmm\t100\t1\t3"; }},
+      {"NumFrames and OrigNumFrames blank, two tabs apart",
+       [](TrcText& t) {
+         t.keys = "DataRate\t\tCameraRate\t\tNumFrames\t\tNumMarkers\t\tUnits";
+         t.values = "100\t\t100\t\t\t\t2\t\tmm";
+       }},
+      {"Frame# from 7",
+       [](TrcText& t) {
+         for (std::size_t i = 0; i < t.rows.size(); ++i)
+           t.rows[i] = std::to_string(7 + i) + t.rows[i].substr(1);
+       }},
+      {"Frame# from 0",
+       [](TrcText& t) {
+         for (std::size_t i = 0; i < t.rows.size(); ++i)
+           t.rows[i] = std::to_string(i) + t.rows[i].substr(1);
+       }},
+      {"Frame# from -1",
+       [](TrcText& t) {
+         for (std::size_t i = 0; i < t.rows.size(); ++i)
+           t.rows[i] = std::to_string(-1 + static_cast<int>(i)) + t.rows[i].substr(1);
+       }},
+      {"millimeters", [](TrcText& t) { t.values = "100\t100\t3\t2\tmillimeters\t100\t1\t3"; }},
+      {"Millimetres", [](TrcText& t) { t.values = "100\t100\t3\t2\tMillimetres\t100\t1\t3"; }},
+      {"all of them, CRLF and a byte-order mark",
+       [](TrcText& t) {
+         t.path_line = "\xEF\xBB\xBFPathFileType  4\t(X/Y/Z)\tcrafted.trc";
+         t.keys = "DataRate\t\tCameraRate\t\tNumFrames\t\tNumMarkers\t\tUnits";
+         t.values = "100\t100\t3\t2\tmillimeters";
+         for (std::size_t i = 0; i < t.rows.size(); ++i)
+           t.rows[i] = std::to_string(500 + i) + t.rows[i].substr(1);
+         t.eol = "\r\n";
+       }},
+  };
+  TempDir tmp;
+  for (const auto& v : variants) {
+    SCOPED_TRACE(v.name);
+    TrcText t;
+    v.edit(t);
+    const motion::RawMotion raw = read_text(tmp, t.text());
+    EXPECT_EQ(raw.names, (std::vector<std::string>{"LASI", "RASI"}));
+    EXPECT_EQ(raw.rate_hz, 100.0);
+    EXPECT_EQ(raw.frames, 3u);
+    EXPECT_EQ(raw.unit, motion::LengthUnit::millimetre);
+    EXPECT_TRUE(raw.unit_stated);
+    EXPECT_EQ(raw.first_time_s, 0.0);
+    EXPECT_EQ(raw.positions, kCraftedPositions);
+    EXPECT_TRUE(raw.warnings.empty()) << raw.warnings.front();
+  }
+}
+
+// Frame# that does not count up by one (repeated, a jump, going back) is read in line order at
+// the rate, and said; one that is not a whole number is refused naming its line.
+TEST(Trc, FrameNumbersThatDoNotCountUpAreSaid) {
+  TempDir tmp;
+  for (const char* second : {"1", "5", "0"}) {
+    SCOPED_TRACE(second);
+    TrcText t;
+    t.rows[1] = std::string(second) + t.rows[1].substr(1);
+    const motion::RawMotion raw = read_text(tmp, t.text());
+    EXPECT_EQ(raw.positions, kCraftedPositions);
+    ASSERT_EQ(raw.warnings.size(), 1u);
+    EXPECT_THAT(raw.warnings.front(),
+                HasSubstr("Frame# does not count up by one: data line 2 (line 8) has Frame# " +
+                          std::string(second) + " after 1"));
+  }
+  for (const char* bad : {"1.5", "nan", "inf", "1e300", ""}) {
+    SCOPED_TRACE(bad);
+    TrcText t;
+    t.rows[1] = std::string(bad) + t.rows[1].substr(1);
+    EXPECT_THAT(error_of(tmp, t.text()), HasSubstr("line 8: Frame#: expected a whole number"));
   }
 }
 
@@ -432,27 +744,76 @@ TEST(TrcMalformed, EachBadFieldNamesItsLine) {
     const char* expected;
   };
   const Case cases[] = {
-      {"not a TRC", [](TrcText& t) { t.path_line = "hello world"; t.keys = "x"; }, "line 1: expected a TRC header"},
-      {"DataRate text", [](TrcText& t) { t.values = "fast\t100\t3\t2\tmm\t100\t1\t3"; }, "line 3: DataRate"},
-      {"DataRate zero", [](TrcText& t) { t.values = "0\t100\t3\t2\tmm\t100\t1\t3"; }, "line 3: DataRate"},
-      {"no rate at all", [](TrcText& t) { t.keys = "DataRate\tNumFrames"; t.values = "\t3"; }, "line 3: the header gives no DataRate"},
-      {"NumFrames text", [](TrcText& t) { t.values = "100\t100\tmany\t2\tmm\t100\t1\t3"; }, "line 3: NumFrames"},
-      {"NumFrames fraction", [](TrcText& t) { t.values = "100\t100\t2.5\t2\tmm\t100\t1\t3"; }, "line 3: NumFrames"},
-      {"NumFrames absurd", [](TrcText& t) { t.values = "100\t100\t1e300\t2\tmm\t100\t1\t3"; }, "line 3: NumFrames"},
-      {"NumFrames negative", [](TrcText& t) { t.values = "100\t100\t-3\t2\tmm\t100\t1\t3"; }, "line 3: NumFrames"},
-      {"NumMarkers text", [](TrcText& t) { t.values = "100\t100\t3\ttwo\tmm\t100\t1\t3"; }, "line 3: NumMarkers"},
-      {"unknown unit", [](TrcText& t) { t.values = "100\t100\t3\t2\tinch\t100\t1\t3"; }, "line 3: Units"},
-      {"values line missing", [](TrcText& t) { t.values = t.names; }, "line 3: expected the header values"},
-      {"names line wrong", [](TrcText& t) { t.names = "Frame\tT\tLASI"; }, "line 4: expected the marker names line"},
-      {"no names", [](TrcText& t) { t.names = "Frame#\tTime\t\t\t"; }, "line 4: the marker names line names no marker"},
-      {"Frame# text", [](TrcText& t) { t.rows[1] = "two\t0.01\t1\t2\t3\t4\t5\t6"; }, "line 8: Frame#"},
+      {"not a TRC",
+       [](TrcText& t) {
+         t.path_line = "hello world";
+         t.keys = "x";
+       },
+       "line 1: expected a TRC header"},
+      {"DataRate text", [](TrcText& t) { t.values = "fast\t100\t3\t2\tmm\t100\t1\t3"; },
+       "line 3: DataRate"},
+      {"DataRate zero", [](TrcText& t) { t.values = "0\t100\t3\t2\tmm\t100\t1\t3"; },
+       "line 3: DataRate"},
+      {"no rate at all",
+       [](TrcText& t) {
+         t.keys = "DataRate\tNumFrames";
+         t.values = "\t3";
+       },
+       "line 3: the header gives no DataRate"},
+      {"NumFrames text", [](TrcText& t) { t.values = "100\t100\tmany\t2\tmm\t100\t1\t3"; },
+       "line 3: NumFrames"},
+      {"NumFrames fraction", [](TrcText& t) { t.values = "100\t100\t2.5\t2\tmm\t100\t1\t3"; },
+       "line 3: NumFrames"},
+      {"NumFrames absurd", [](TrcText& t) { t.values = "100\t100\t1e300\t2\tmm\t100\t1\t3"; },
+       "line 3: NumFrames"},
+      {"NumFrames negative", [](TrcText& t) { t.values = "100\t100\t-3\t2\tmm\t100\t1\t3"; },
+       "line 3: NumFrames"},
+      {"NumMarkers text", [](TrcText& t) { t.values = "100\t100\t3\ttwo\tmm\t100\t1\t3"; },
+       "line 3: NumMarkers"},
+      {"unknown unit", [](TrcText& t) { t.values = "100\t100\t3\t2\tinch\t100\t1\t3"; },
+       "line 3: Units"},
+      {"values line missing", [](TrcText& t) { t.values = t.names; },
+       "line 3: expected the header values"},
+      {"names line wrong", [](TrcText& t) { t.names = "Frame\tT\tLASI"; },
+       "line 4: expected the marker names line"},
+      {"no names", [](TrcText& t) { t.names = "Frame#\tTime\t\t\t"; },
+       "line 4: the marker names line names no marker"},
+      {"Frame# text", [](TrcText& t) { t.rows[1] = "two\t0.01\t1\t2\t3\t4\t5\t6"; },
+       "line 8: Frame#"},
       {"Time text", [](TrcText& t) { t.rows[2] = "3\tnoon\t1\t2\t3\t4\t5\t6"; }, "line 9: Time"},
-      {"coordinate text", [](TrcText& t) { t.rows[0] = "1\t0\t1\t2\t3\t4\tfive\t6"; }, "line 7: RASI Y (column 7)"},
-      {"coordinate infinite", [](TrcText& t) { t.rows[0] = "1\t0\tinf\t2\t3\t4\t5\t6"; }, "line 7: LASI X"},
-      {"coordinate with junk", [](TrcText& t) { t.rows[0] = "1\t0\t1.0.0\t2\t3\t4\t5\t6"; }, "line 7: LASI X"},
-      {"too many values", [](TrcText& t) { t.rows[1] = "2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9"; }, "line 8: holds 9 coordinate columns"},
-      {"no tabs", [](TrcText& t) { t.rows[1] = "2 0.01 1 2 3 4 5 6"; }, "line 8: expected Frame#, Time"},
+      {"coordinate text", [](TrcText& t) { t.rows[0] = "1\t0\t1\t2\t3\t4\tfive\t6"; },
+       "line 7: RASI Y (column 7)"},
+      {"coordinate infinite", [](TrcText& t) { t.rows[0] = "1\t0\tinf\t2\t3\t4\t5\t6"; },
+       "line 7: LASI X"},
+      {"coordinate with junk", [](TrcText& t) { t.rows[0] = "1\t0\t1.0.0\t2\t3\t4\t5\t6"; },
+       "line 7: LASI X"},
+      {"too many values", [](TrcText& t) { t.rows[1] = "2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9"; },
+       "line 8: holds 9 coordinate columns"},
+      {"no tabs", [](TrcText& t) { t.rows[1] = "2 0.01 1 2 3 4 5 6"; },
+       "line 8: expected Frame#, Time"},
       {"no data", [](TrcText& t) { t.rows.clear(); }, "no data lines"},
+      {"only tabs",
+       [](TrcText& t) {
+         t.path_line = "\t\t\t";
+         t.keys = "\t\t";
+       },
+       "line 1: expected a TRC header"},
+      {"PathFileType glued to a word",
+       [](TrcText& t) {
+         t.path_line = "PathFileTypes\t4";
+         t.keys = "x";
+       },
+       "line 1: expected a TRC header"},
+      {"values that no pairing explains",
+       [](TrcText& t) {
+         t.keys = "DataRate\t\tCameraRate\t\tNumFrames\t\tNumMarkers";
+         t.values = "100\t100\t\t2";  // NumFrames blank, and the runs do not line up
+       },
+       "line 3: the values do not line up with the keys of line 2: 3 values for 4 keys"},
+      {"a value past the last key", [](TrcText& t) { t.values += "\t7"; },
+       "line 3: the values do not line up with the keys of line 2: 9 values for 8 keys"},
+      {"only tabs on the values line", [](TrcText& t) { t.values = "\t\t\t"; },
+       "line 3: the header gives no DataRate"},
   };
   TempDir tmp;
   for (const auto& c : cases) {
