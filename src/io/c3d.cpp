@@ -156,13 +156,45 @@ struct Parameter {
   std::size_t record = 0;         ///< byte offset of the record, for messages
 };
 
+// How the records of a walk stand against one offset (the header's DATA_START): whether they
+// reach past it, and whether what lies past it reads as parameters (well-formed records of known
+// groups up to a terminator) or as data taken for records.
+struct RecordsPast {
+  std::size_t offset = 0;
+  std::size_t reach = 0;        ///< one past the last byte a record (or the terminator) uses
+  std::size_t well_formed = 0;  ///< well-formed records that start at or after `offset`
+  std::size_t first = 0;        ///< byte of the first of them
+  bool broken = false;          ///< past `offset`: a record malformed or the chain broken (it
+                                ///< went on past `offset`, into what does not read as records)
+  std::vector<std::string>
+      cut;  ///< names of the records that start before `offset` and end past it
+  bool crossed() const { return reach > offset; }
+  /// Well-formed parameters go on past the offset to a clean end: the records are parameters.
+  bool parameters() const { return well_formed > 0 && !broken; }
+};
+
 class Parameters {
  public:
   /// Walks the records from `begin` to the terminator (a zero name length or a zero offset),
   /// `limit` (no record starts past it) or the end of the file. A broken chain stops the walk
   /// with a warning; a parameter whose own fields are malformed is skipped with a warning.
+  /// `cut`: no byte at or past it belongs to a record (a record reaching past it is cut there,
+  /// and its values, if they lie past it, are lost). `past` (optional) is filled for its offset.
   void read(const Bytes& bytes, std::size_t begin, std::size_t limit,
-            std::vector<std::string>& warnings) {
+            std::vector<std::string>& warnings, std::size_t cut = SIZE_MAX,
+            RecordsPast* past = nullptr) {
+    const std::size_t watch = past != nullptr ? past->offset : SIZE_MAX;
+    std::vector<int> ids_past;  // group ids of the parameters that start past `watch`
+    bool terminated = false;
+    const auto reach = [&](std::size_t end, const std::string& name, std::size_t at) {
+      if (past == nullptr) return;
+      past->reach = std::max(past->reach, end);
+      if (at < watch && end > watch) past->cut.push_back(name);
+    };
+    // A record that does not read, or a chain that breaks, at bytes reaching past `watch`.
+    const auto broken_at = [&](std::size_t at, std::size_t end = 0) {
+      if (past != nullptr && (at >= watch || end > watch)) past->broken = true;
+    };
     struct Raw {
       int group_id;
       std::string name;
@@ -174,9 +206,17 @@ class Parameters {
     std::string first_skip;
     std::size_t pos = begin;
     end_ = begin;
+    const std::size_t file_end = std::min<std::size_t>(bytes.size(), cut);
     while (true) {
-      if (pos >= limit) {
-        if (pos > limit) {
+      if (pos >= limit || pos >= cut) {
+        if (pos > limit) broken_at(pos);  // a chain that leaves the section; ending at it is fine
+        if (pos >= cut) {
+          warnings.push_back(
+              "the chain of parameter records goes on at byte " + num(pos) +
+              (pos == cut ? std::string(", where the parameter section ends")
+                          : ", past the end of the parameter section (byte " + num(cut) + ")") +
+              "; the parameters stop there");
+        } else if (pos > limit) {
           warnings.push_back(
               "the chain of parameter records leaves the parameter section (next "
               "record at byte " +
@@ -185,8 +225,13 @@ class Parameters {
         }
         break;
       }
-      if (!bytes.has(pos, 2)) {
-        if (records_ > 0 || pos < bytes.size()) {
+      if (!bytes.has(pos, 2) || pos + 2 > file_end) {
+        broken_at(pos);
+        if (pos + 2 > file_end && bytes.has(pos, 2)) {
+          warnings.push_back("parameter record at byte " + num(pos) +
+                             ": cut by the end of the parameter section (byte " + num(cut) +
+                             "); the parameters stop there");
+        } else if (records_ > 0 || pos < bytes.size()) {
           warnings.push_back("parameter section: the file ends at byte " + num(bytes.size()) +
                              " before the records' terminator");
         }
@@ -195,19 +240,26 @@ class Parameters {
       const int name_length = std::abs(bytes.i8(pos));
       if (name_length == 0) {  // terminator
         end_ = std::max(end_, pos + 2);
+        reach(pos + 2, "the terminator", pos);
+        terminated = true;
         break;
       }
       const int id = bytes.i8(pos + 1);
       const std::size_t name_at = pos + 2;
       const std::size_t offset_at = name_at + static_cast<std::size_t>(name_length);
-      if (!bytes.has(name_at, static_cast<std::uint64_t>(name_length) + 2)) {
-        warnings.push_back("parameter record at byte " + num(pos) +
-                           ": runs past the end of the file; the parameter section stops there");
+      if (!bytes.has(name_at, static_cast<std::uint64_t>(name_length) + 2) ||
+          offset_at + 2 > file_end) {
+        broken_at(pos, offset_at + 2);
+        warnings.push_back(
+            "parameter record at byte " + num(pos) + ": runs past the end of the " +
+            (offset_at + 2 > bytes.size() ? "file" : "parameter section (byte " + num(cut) + ")") +
+            "; the parameter section stops there");
         break;
       }
       const std::string_view name_bytes =
           bytes.text(name_at, static_cast<std::size_t>(name_length));
       if (id == 0 || !std::all_of(name_bytes.begin(), name_bytes.end(), is_name_char)) {
+        broken_at(pos, offset_at);
         warnings.push_back("parameter record at byte " + num(pos) +
                            ": not a group or parameter (group id " + std::to_string(id) +
                            ", name bytes not printable); the parameter section stops there");
@@ -215,20 +267,27 @@ class Parameters {
       }
       const std::uint16_t next = bytes.u16(offset_at);
       if (next == 1) {
+        broken_at(pos, offset_at + 2);
         warnings.push_back("parameter record at byte " + num(pos) +
                            ": offset to the next record is 1, expected 0 (last) or at least 2; "
                            "the parameter section stops there");
         break;
       }
       const std::size_t body = offset_at + 2;
-      // The record's extent: up to the next record, or (last record) up to the end of the file.
+      // The record's extent: up to the next record, or (last record) up to the end of the file
+      // (of the parameter section, when it is cut).
       const std::size_t record_end =
-          next == 0 ? bytes.size() : std::min<std::size_t>(offset_at + next, bytes.size());
+          next == 0 ? file_end : std::min<std::size_t>(offset_at + next, file_end);
       ++records_;
       const std::string name = upper(name_bytes);
+      if (past != nullptr && pos >= watch) {
+        if (past->well_formed++ == 0) past->first = pos;
+        if (id > 0) ids_past.push_back(id);
+      }
       if (id < 0) {
         group_names[-id] = name;
         end_ = std::max(end_, std::min(record_end, body + 1));
+        reach(std::min(record_end, body + 1), name, pos);
       } else {
         std::string problem;
         Parameter p;
@@ -259,17 +318,25 @@ class Parameters {
             } else {
               p.count = static_cast<std::size_t>(count);
               end_ = std::max(end_, p.data + static_cast<std::size_t>(size));
+              reach(p.data + static_cast<std::size_t>(size), name, pos);
             }
           }
         }
         if (problem.empty()) {
           raws.push_back({id, name, p});
         } else {
+          broken_at(pos,
+                    next == 0 ? offset_at + 2 : record_end);  // the last record's end is unknown
+          if (past != nullptr && pos < watch && record_end > watch) past->cut.push_back(name);
           if (skipped++ == 0) first_skip = "byte " + num(pos) + " (" + name + "): " + problem;
         }
       }
-      if (next == 0) break;
+      if (next == 0) {
+        terminated = true;
+        break;
+      }
       if (offset_at + next > bytes.size()) {
+        broken_at(pos);
         warnings.push_back("parameter record at byte " + num(pos) + " (" + name +
                            "): the next record would start at byte " + num(offset_at + next) +
                            ", past the end of the file; the parameter section stops there");
@@ -280,6 +347,12 @@ class Parameters {
     if (skipped > 0) {
       warnings.push_back(num(skipped) + " malformed parameter(s) ignored; the first at " +
                          first_skip);
+    }
+    if (past != nullptr) {
+      if (!terminated && past->crossed()) past->broken = true;
+      for (const int id : ids_past) {
+        if (!group_names.contains(id)) past->broken = true;
+      }
     }
     for (auto& r : raws) {
       const auto g = group_names.find(r.group_id);
@@ -506,9 +579,56 @@ class Reader {
         header_.data_start > header_.parameter_block ? (header_.data_start - 1u) * kBlockBytes : 0;
     const std::size_t bound = std::max(announced, header_data);
     const std::size_t limit = bound > at + 4 ? std::min(bound, data_.size()) : data_.size();
-    params_.read(bytes_, at + 4, limit, warnings_);
-    fact("parameter_section", "block " + num(header_.parameter_block) + ", " + num(blocks) +
-                                  " block(s) announced, " + num(params_.size()) + " parameters");
+    // Where the records stand against the header's DATA_START, when it lies inside the file.
+    const bool watch = header_data > at + 4 && header_data < data_.size();
+    RecordsPast past;
+    past.offset = watch ? header_data : SIZE_MAX;
+    std::vector<std::string> walk_warnings;
+    params_.read(bytes_, at + 4, limit, walk_warnings, SIZE_MAX, watch ? &past : nullptr);
+    // The parameter section cut by the data (c3d.org's "bad parameter section" sample: more
+    // blocks announced than lie before DATA_START, and the last records overwritten by frames).
+    // The records run past the header's DATA_START, what lies past it does not read as
+    // parameters, and the header's own layout fits the data from there: the header is believed,
+    // the parameters end at DATA_START. When well-formed parameters go on past it to a clean
+    // end, the two conflict; the choice below (POINT:DATA_START, else an error) decides.
+    const bool count_too_large = blocks * kBlockBytes > header_data - at;
+    if (watch && (past.crossed() || (past.broken && count_too_large)) && !past.parameters() &&
+        header_layout_fits(header_data)) {
+      Parameters cut;
+      std::vector<std::string> cut_warnings;
+      cut.read(bytes_, at + 4, header_data, cut_warnings, header_data);
+      params_ = std::move(cut);
+      std::string lost;
+      for (std::size_t k = 0; k < past.cut.size() && k < 5; ++k)
+        lost += (k ? ", " : "") + past.cut[k];
+      if (past.cut.size() > 5) lost += ", …";
+      std::string w = "the parameter section is cut by the data: ";
+      w += count_too_large
+               ? "its block count at byte " + num(at + 2) + " is " + num(blocks) +
+                     ", but DATA_START (header word 9) is block " + num(header_.data_start) +
+                     ", which leaves room for " + num((header_data - at) / kBlockBytes) + "; "
+               : "DATA_START (header word 9) is block " + num(header_.data_start) + "; ";
+      w += "the records reaching past byte " + num(header_data) +
+           (lost.empty() ? std::string() : " (" + lost + ")") +
+           " hold frames, not parameters, and are dropped; the header's layout (" +
+           num(header_.points) + " points, frames " + num(header_.first_frame) + "–" +
+           num(header_.last_frame) + ") fits the data from block " + num(header_.data_start) +
+           ", which is read";
+      warn(std::move(w));
+      for (auto& cw : cut_warnings) warn(std::move(cw));
+      parameters_cut_ = true;
+    } else {
+      for (auto& ww : walk_warnings) warn(std::move(ww));
+      if (watch && past.crossed() && past.parameters()) {
+        conflict_ = "; well-formed parameter records go on past it, from byte " + num(past.first) +
+                    " to a clean end (" + num(blocks) + " block(s) announced at byte " +
+                    num(at + 2) + "): the header and the parameter section conflict";
+      }
+    }
+    fact("parameter_section",
+         "block " + num(header_.parameter_block) + ", " + num(blocks) + " block(s) announced, " +
+             num(params_.size()) + " parameters" +
+             (parameters_cut_ ? ", cut at DATA_START (byte " + num(header_data) + ")" : ""));
     if (params_.size() == 0) {
       warn("no parameters (the block count at byte " + num(at + 2) + " is " + num(blocks) +
            "): header only, so labels, units and axes are not stated");
@@ -521,6 +641,20 @@ class Reader {
       warn("the parameters run to byte " + num(params_.end()) + ", past the " + num(blocks) +
            " block(s) announced at byte " + num(at + 2));
     }
+  }
+
+  // The header alone describes the data from `offset`: its points, scale and frame count make
+  // frames that fill the bytes from there, up to a frame and some padding.
+  bool header_layout_fits(std::uint64_t offset) const {
+    if (header_.points == 0 || !valid_scale(header_.scale) ||
+        header_.last_frame < header_.first_frame)
+      return false;
+    const std::uint64_t fb =
+        (std::uint64_t{header_.points} * 4 + header_.analog_words) * (header_.scale < 0 ? 4 : 2);
+    const std::uint64_t frames = std::uint64_t{header_.last_frame} - header_.first_frame + 1;
+    if (offset >= data_.size()) return false;
+    const std::uint64_t have = data_.size() - offset;
+    return frames <= have / fb && have - frames * fb < fb + kPaddingBytes;
   }
 
   void choose_rate() {
@@ -633,7 +767,13 @@ class Reader {
       }
     }
     if (const auto ds = count_word(bytes_, param("POINT", "DATA_START"))) {
-      if (*ds <= 65535 && data_start_usable(*ds)) {
+      if (parameters_cut_ && *ds != head.data_start) {
+        // The bytes from the header's DATA_START are frames (they do not read as parameters):
+        // a later start would skip frames, however well its size fits.
+        warn("POINT:DATA_START is " + num(*ds) + ", the header's DATA_START " +
+             num(head.data_start) +
+             ", where the parameter section is cut and the frames start: the header's is used");
+      } else if (*ds <= 65535 && data_start_usable(*ds)) {
         p_data_start = *ds;
       } else {
         warn("POINT:DATA_START is " + num(*ds) +
@@ -666,7 +806,7 @@ class Reader {
         what += ", at or past the end of the file (" + num(data_.size()) + " bytes): truncated?";
       } else {
         what += ", inside the header or the parameter section (which ends at byte " +
-                num(params_.end()) + ")";
+                num(params_.end()) + ")" + conflict_;
       }
       fail(block == 0 ? kHeaderDataStart : offset, what);
     }
@@ -809,10 +949,15 @@ class Reader {
       warn(w);
     }
     const std::size_t blocks = bytes_.u8(header_.parameter_offset + 2);
-    if (header_.parameter_offset + blocks * kBlockBytes > layout_.data_offset()) {
+    if (!parameters_cut_ &&
+        header_.parameter_offset + blocks * kBlockBytes > layout_.data_offset()) {
       warn("the parameter block count " + num(blocks) + " (byte " +
            num(header_.parameter_offset + 2) + ") reaches past the start of the data (block " +
-           num(layout_.data_start) + ")");
+           num(layout_.data_start) + ", room for " +
+           num((layout_.data_offset() - header_.parameter_offset) / kBlockBytes) +
+           " blocks); the parameters end at byte " + num(params_.end()) +
+           ", before it: the count is wrong, the data is read from block " +
+           num(layout_.data_start));
     }
     fact("storage", layout_.is_float() ? "float" : "int16");
     fact("scale", exact(layout_.scale));
@@ -1177,6 +1322,8 @@ class Reader {
   Bytes bytes_;
   Header header_;
   Parameters params_;
+  bool parameters_cut_ = false;  // the parameter section was cut at the header's DATA_START
+  std::string conflict_;  // why the header's DATA_START and the parameters disagree, for an error
   double rate_ = 0.0;
   Layout layout_;
   std::uint64_t frames_ = 0;

@@ -978,5 +978,234 @@ TEST_F(C3dMalformedEdits, RandomDamageNeverCrashes) {
   EXPECT_GT(errors, 0);
 }
 
+// --- Issue 20: a parameter section that the data cuts (c3d.org's "bad parameter section") ------
+//
+// Built here from the shared files and from the writer (never copied from anywhere): the header's
+// DATA_START moved to block k inside the parameter records and the frames moved up to follow it
+// (the file loses the blocks from k to the old DATA_START), the block count left as it was. The
+// section then announces more blocks than lie before DATA_START and its last records are cut,
+// mid-group or mid-record; what lies past DATA_START is frames. The header still holds what a
+// reader needs: the frames must decode exactly as the undamaged file's.
+
+// Where the parameter section and the data are, from the header and the parameter header alone.
+struct Sections {
+  std::size_t parameter_block = 0;
+  std::size_t data_start = 0;  ///< block
+  bool big_endian = false;     ///< MIPS
+  std::size_t count_at() const { return (parameter_block - 1) * 512 + 2; }
+};
+
+Sections sections_of(const std::string& f) {
+  Sections s;
+  s.parameter_block = byte_at(f, 0);
+  s.big_endian = byte_at(f, s.count_at() + 1) == 86;
+  s.data_start = s.big_endian ? (byte_at(f, 16) << 8) | byte_at(f, 17) : u16_at(f, 16);
+  return s;
+}
+
+// The file with its data moved up to block `k` (header word 9 = k); the block count unchanged.
+std::string cut_at_block(const std::string& f, std::size_t k) {
+  const Sections s = sections_of(f);
+  std::string out = f.substr(0, (k - 1) * 512) + f.substr((s.data_start - 1) * 512);
+  if (s.big_endian) {
+    out[16] = static_cast<char>((k >> 8) & 0xFFu);
+    out[17] = static_cast<char>(k & 0xFFu);
+  } else {
+    put_u16(out, 16, static_cast<unsigned>(k));
+  }
+  return out;
+}
+
+// The frames of two reads are the same: rate, count, first time and every coordinate.
+void expect_same_frames(const RawMotion& r, const RawMotion& whole) {
+  EXPECT_EQ(r.frames, whole.frames);
+  EXPECT_EQ(r.rate_hz, whole.rate_hz);
+  EXPECT_EQ(r.first_time_s, whole.first_time_s);
+  ASSERT_EQ(r.names.size(), whole.names.size());
+  EXPECT_TRUE(same_positions(r.positions, whole.positions));
+}
+
+// Every shared file cut at every block between its parameter header and its DATA_START.
+TEST(C3dBadParameterSection, CutByTheDataEverySharedFileReadsItsFrames) {
+  KEYPOSE_REQUIRE_SHARED(dir, kC3dDir);
+  TempDir tmp;
+  std::size_t variants = 0, recovered = 0, same_points = 0;
+  for (const auto& sf : kShared) {
+    const std::string f = read_bytes(dir / sf.file);
+    const RawMotion whole = read_c3d((dir / sf.file).string());
+    const Sections s = sections_of(f);
+    for (std::size_t k = s.parameter_block + 1; k < s.data_start; ++k) {
+      SCOPED_TRACE(std::string(sf.file) + " cut at block " + std::to_string(k));
+      const fs::path p = tmp / "cut.c3d";
+      write_bytes(p, cut_at_block(f, k));
+      const auto r = read_or_error(p);
+      ASSERT_TRUE(r.has_value());
+      ++variants;
+      recovered += any_warning(*r, "the parameter section is cut by the data");
+      // Points named model outputs (pyCGM2's angles, forces…) by a parameter that was cut are
+      // kept as points: the frames are the same, the point set is larger.
+      if (r->names.size() != whole.names.size()) {
+        EXPECT_FALSE(fact(whole, "model_outputs_dropped").empty());
+        EXPECT_EQ(r->frames, whole.frames);
+        continue;
+      }
+      ++same_points;
+      expect_same_frames(*r, whole);
+    }
+  }
+  // Measured: 216 cuts of the 19 files (all read), 201 of them inside the records (the others
+  // fall after the terminator), 168 keeping the point set (pyCGM2's 48 cuts lose its model
+  // output lists).
+  EXPECT_EQ(variants, 216u);
+  EXPECT_EQ(recovered, 201u);
+  EXPECT_EQ(same_points, 168u);
+}
+
+// The six encodings of one trial cut at each block: recovered with the warning that names the
+// damage, the labels kept when POINT:LABELS lies before the cut, else P1…P26, said so.
+TEST(C3dBadParameterSection, CutSixEncodingsSayWhatWasDropped) {
+  KEYPOSE_REQUIRE_SHARED(dir, kC3dDir);
+  TempDir tmp;
+  for (const char* file :
+       {"c3dorg_s01_Eb015pi.c3d", "c3dorg_s01_Eb015pr.c3d", "c3dorg_s01_Eb015si.c3d",
+        "c3dorg_s01_Eb015sr.c3d", "c3dorg_s01_Eb015vi.c3d", "c3dorg_s01_Eb015vr.c3d"}) {
+    const std::string f = read_bytes(dir / file);
+    const RawMotion whole = read_c3d((dir / file).string());
+    ASSERT_EQ(sections_of(f).data_start, 11u);
+    for (std::size_t k = 3; k <= 10; ++k) {
+      SCOPED_TRACE(std::string(file) + " cut at block " + std::to_string(k));
+      const fs::path p = tmp / "cut.c3d";
+      write_bytes(p, cut_at_block(f, k));
+      const RawMotion r = read_c3d(p.string());
+      expect_same_frames(r, whole);
+      EXPECT_TRUE(any_warning(
+          r,
+          "the parameter section is cut by the data: its block count at byte 514 is 9, but "
+          "DATA_START (header word 9) is block " +
+              std::to_string(k) + ", which leaves room for " + std::to_string(k - 2)));
+      EXPECT_TRUE(
+          any_warning(r, "fits the data from block " + std::to_string(k) + ", which is read"));
+      EXPECT_FALSE(any_warning(r, "reaches past the start of the data"))
+          << "one warning names the damage";
+      if (k >= 9) {
+        EXPECT_EQ(r.names, whole.names);  // POINT:LABELS ends in block 8
+      } else {
+        EXPECT_EQ(r.names.front(), "P1");
+        EXPECT_TRUE(any_warning(r, "named P"));
+      }
+    }
+  }
+  // Cut in the middle of a record: its name is given.
+  const std::string f = read_bytes(dir / "c3dorg_s01_Eb015pi.c3d");
+  write_bytes(tmp / "cut8.c3d", cut_at_block(f, 8));
+  const RawMotion r = read_c3d((tmp / "cut8.c3d").string());
+  EXPECT_TRUE(
+      any_warning(r, "the records reaching past byte 3584 (OBJ) hold frames, not parameters"));
+  EXPECT_THAT(fact(r, "parameter_section"), HasSubstr("cut at DATA_START (byte 3584)"));
+}
+
+// The block count alone too large (the records end before DATA_START), 0 or 255, on the whole
+// file and on a cut one: the same frames, and a warning.
+TEST(C3dBadParameterSection, BlockCountsThatDisagreeWithDataStart) {
+  KEYPOSE_REQUIRE_SHARED(dir, kC3dDir);
+  TempDir tmp;
+  std::size_t compared = 0;
+  for (const auto& sf : kShared) {
+    const std::string f = read_bytes(dir / sf.file);
+    const RawMotion whole = read_c3d((dir / sf.file).string());
+    const Sections s = sections_of(f);
+    const std::size_t room = s.data_start - s.parameter_block;
+    for (const std::size_t count :
+         {room + 1, std::min<std::size_t>(room + 7, 255), std::size_t{255}, std::size_t{0}}) {
+      SCOPED_TRACE(std::string(sf.file) + " block count " + std::to_string(count));
+      std::string g = f;
+      g[s.count_at()] = static_cast<char>(count);
+      write_bytes(tmp / "count.c3d", g);
+      const RawMotion r = read_c3d((tmp / "count.c3d").string());
+      EXPECT_EQ(r.names, whole.names);
+      expect_same_frames(r, whole);
+      if (count > room && byte_at(f, s.count_at()) > 0) {
+        EXPECT_TRUE(any_warning(r, "reaches past the start of the data (block " +
+                                       std::to_string(s.data_start) + ", room for " +
+                                       std::to_string(room) + " blocks)"));
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, std::size(kShared) * 4);
+  // On a cut file: 0 (no count at all) and 255 (past the end of the file) recover alike.
+  const std::string f = read_bytes(dir / "c3dorg_s01_Eb015pi.c3d");
+  const RawMotion whole = read_c3d((dir / "c3dorg_s01_Eb015pi.c3d").string());
+  for (const int count : {0, 255}) {
+    SCOPED_TRACE(count);
+    std::string g = cut_at_block(f, 8);
+    g[514] = static_cast<char>(count);
+    write_bytes(tmp / "cut.c3d", g);
+    const RawMotion r = read_c3d((tmp / "cut.c3d").string());
+    expect_same_frames(r, whole);
+    EXPECT_TRUE(any_warning(r, "the parameter section is cut by the data"));
+  }
+}
+
+// Where the two really conflict, the file is refused: DATA_START (header and POINT:DATA_START
+// alike) inside records that go on, well-formed, to a clean end. The message names the file,
+// the byte and both sides. With POINT:DATA_START intact, the data size decides, as before.
+TEST(C3dBadParameterSection, ARealConflictIsRefusedNamingTheOffset) {
+  KEYPOSE_REQUIRE_SHARED(dir, kC3dDir);
+  TempDir tmp;
+  const std::string f = read_bytes(dir / "c3dorg_s01_Eb015pi.c3d");
+  const RawMotion whole = read_c3d((dir / "c3dorg_s01_Eb015pi.c3d").string());
+  for (const unsigned block : {8u, 9u, 10u}) {
+    SCOPED_TRACE(block);
+    std::string g = f;
+    put_u16(g, 16, block);
+    put_u16(g, find_param(g, "POINT", "DATA_START").values, block);
+    const fs::path p = tmp / "conflict.c3d";
+    write_bytes(p, g);
+    const std::string e = error_of(p);
+    EXPECT_THAT(e, HasSubstr(p.string() + ": byte " + std::to_string((block - 1) * 512) +
+                             ": the data section starts at block " + std::to_string(block)));
+    EXPECT_THAT(e, HasSubstr("well-formed parameter records go on past it"));
+    EXPECT_THAT(e, HasSubstr("the header and the parameter section conflict"));
+    // The header alone moved: POINT:DATA_START and the data size agree; read, said.
+    g = f;
+    put_u16(g, 16, block);
+    write_bytes(p, g);
+    const RawMotion r = read_c3d(p.string());
+    EXPECT_EQ(r.names, whole.names);
+    expect_same_frames(r, whole);
+    EXPECT_TRUE(any_warning(r, "the header says " + std::to_string(block) + ", the parameters 11"));
+  }
+}
+
+// Without the shared data: a file of the writer with a parameter section of several blocks
+// (600 labels), cut at each of its blocks.
+TEST(C3dBadParameterSection, CutWrittenFileReadsItsFrames) {
+  TempDir tmp;
+  const RawMotion m = synthetic(6, 600, 100.0);
+  const fs::path out = tmp / "many.c3d";
+  write_c3d(out.string(), m);
+  const std::string f = read_bytes(out);
+  const RawMotion whole = read_c3d(out.string());
+  const Sections s = sections_of(f);
+  ASSERT_GE(s.data_start, s.parameter_block + 3) << "a parameter section of several blocks";
+  for (std::size_t k = s.parameter_block + 1; k < s.data_start; ++k) {
+    SCOPED_TRACE(k);
+    write_bytes(tmp / "cut.c3d", cut_at_block(f, k));
+    const RawMotion r = read_c3d((tmp / "cut.c3d").string());
+    expect_same_frames(r, whole);
+    EXPECT_TRUE(any_warning(r, "the parameter section is cut by the data"));
+  }
+  // The same block count check on the synthetic file: 255 and 0.
+  for (const int count : {0, 255}) {
+    std::string g = f;
+    g[s.count_at()] = static_cast<char>(count);
+    write_bytes(tmp / "count.c3d", g);
+    const RawMotion r = read_c3d((tmp / "count.c3d").string());
+    EXPECT_EQ(r.names, whole.names);
+    expect_same_frames(r, whole);
+  }
+}
+
 }  // namespace
 }  // namespace keypose::io
