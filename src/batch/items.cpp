@@ -191,67 +191,192 @@ void check_name(const std::string& name, const std::string& origin) {
   }
 }
 
-std::vector<Item> discover(const std::string& dir, const DiscoverOptions& options) {
+namespace {
+
+// The canonical path of `p`, or `p` itself when it cannot be had (a folder that vanished).
+fs::path real_path(const fs::path& p) {
+  std::error_code ec;
+  fs::path c = fs::canonical(p, ec);
+  return ec ? p : c;
+}
+
+// True when `inner` is `outer` or lies inside it (both canonical).
+bool is_within(const fs::path& inner, const fs::path& outer) {
+  auto i = inner.begin();
+  for (auto o = outer.begin(); o != outer.end(); ++o, ++i) {
+    if (i == inner.end() || *i != *o) return false;
+  }
+  return true;
+}
+
+// The search of one input folder: real entries first, then the symbolic links met on the way
+// (each followed once, in the order met), so that a folder reached both directly and through a
+// link is taken at its real place.
+class Search {
+ public:
+  Search(fs::path root, const DiscoverOptions& options)
+      : root_(std::move(root)), options_(options) {
+    for (const auto& e : options.exclude) {
+      std::error_code eec;
+      excluded_.push_back(fs::weakly_canonical(fs::absolute(fs::path(e), eec), eec));
+    }
+  }
+
+  Discovery run() {
+    if (io::is_dance_folder(root_.string())) {
+      Item item{sanitize(root_.filename().string()), root_.string(), {}, {}, {}, {}, root_.string()};
+      found_.push_back({root_.filename(), std::move(item)});
+    } else {
+      entered_.emplace(real_path(root_), root_);
+      folders_.push_back(root_);
+      while (!folders_.empty() || !links_.empty()) {
+        while (!folders_.empty()) {
+          const fs::path folder = folders_.back();
+          folders_.pop_back();
+          search(folder);
+        }
+        if (!links_.empty()) {
+          const fs::path link = links_.front();
+          links_.erase(links_.begin());
+          follow(link);
+        }
+      }
+    }
+    make_unique_names(found_);
+    Discovery d;
+    d.items.reserve(found_.size());
+    for (auto& f : found_) d.items.push_back(std::move(f.item));
+    std::sort(d.items.begin(), d.items.end(),
+              [](const Item& a, const Item& b) { return a.name < b.name; });
+    d.skipped = std::move(skipped_);
+    return d;
+  }
+
+ private:
+  bool is_excluded(const fs::path& p) const {
+    std::error_code cec;
+    const fs::path c = fs::weakly_canonical(p, cec);
+    return std::find(excluded_.begin(), excluded_.end(), c) != excluded_.end();
+  }
+
+  void skip(const fs::path& p, std::string reason) {
+    skipped_.push_back({p.string(), std::move(reason)});
+  }
+
+  // Breadth by folder: each folder's entries sorted, so that messages and order are stable.
+  void search(const fs::path& folder) {
+    std::vector<fs::path> entries;
+    std::error_code iec;
+    for (fs::directory_iterator it(folder, iec), end; !iec && it != end; it.increment(iec)) {
+      entries.push_back(it->path());
+    }
+    if (iec) throw InputError(folder.string() + ": cannot list the folder: " + iec.message());
+    std::sort(entries.begin(), entries.end());
+    for (const auto& p : entries) {
+      const std::string fname = p.filename().string();
+      if (fname.empty() || fname.front() == '.') continue;
+      std::error_code sec;
+      if (fs::is_symlink(fs::symlink_status(p, sec))) {
+        links_.push_back(p);  // after the real entries
+        continue;
+      }
+      take(p, p);
+    }
+  }
+
+  // A link met in a search: followed to its target unless that loops, repeats or is missing.
+  void follow(const fs::path& link) {
+    std::error_code ec;
+    const fs::path target = fs::read_symlink(link, ec);
+    const std::string shown_target = ec ? std::string("?") : target.string();
+    if (!fs::exists(link, ec)) {
+      if (ec == std::errc::too_many_symbolic_link_levels) {
+        skip(link, "link loop: links that lead to each other (→ " + shown_target + ")");
+      } else if (ec && ec != std::errc::no_such_file_or_directory) {
+        skip(link, "cannot follow the link (→ " + shown_target + "): " + ec.message());
+      } else {
+        skip(link, "dangling link: its target " + shown_target + " does not exist");
+      }
+      return;
+    }
+    const fs::path real = fs::canonical(link, ec);
+    if (ec) {
+      skip(link, "cannot follow the link (→ " + shown_target + "): " + ec.message());
+      return;
+    }
+    if (fs::is_directory(real, ec)) {
+      const fs::path real_parent = fs::canonical(link.parent_path(), ec);
+      if (!ec && is_within(real_parent, real)) {
+        skip(link, "link loop: it leads to " + real.string() + ", a folder that holds the link");
+        return;
+      }
+      if (is_excluded(link)) {
+        skip(link, "it leads to an excluded folder (the batch's --out): " + real.string());
+        return;
+      }
+    }
+    take(link, real);
+  }
+
+  // An entry, found at `p` (a real path, or a link), whose real place is `real`.
+  void take(const fs::path& p, const fs::path& real) {
+    const bool via_link = p != real;
+    const std::string fname = p.filename().string();
+    std::error_code sec;
+    if (fs::is_directory(p, sec)) {
+      if (!via_link && is_excluded(p)) return;
+      const fs::path key = via_link ? real : real_path(p);
+      const bool dance = io::is_dance_folder(p.string());
+      if (!dance && fs::exists(p / "result.json", sec)) return;  // an analysis's output folder
+      if (!dance && !options_.recursive) return;
+      if (const auto it = entered_.find(key); it != entered_.end()) {
+        skip(p, "duplicate target: " + key.string() + " is already " +
+                    (dance ? "an item, found as " : "searched, as ") + it->second.string());
+        return;
+      }
+      entered_.emplace(key, p);
+      if (dance) {
+        found_.push_back({p.lexically_relative(root_),
+                          Item{sanitize(fname), p.string(), {}, {}, {}, {}, p.string()}});
+      } else {
+        folders_.push_back(p);
+      }
+      return;
+    }
+    if (!fs::is_regular_file(p, sec) || !is_motion_file(p)) return;
+    const fs::path key = via_link ? real : real_path(p);
+    if (const auto it = files_.find(key); it != files_.end()) {
+      skip(p, "duplicate target: " + key.string() + " is already an item, found as " +
+                  it->second.string());
+      return;
+    }
+    files_.emplace(key, p);
+    Item item{sanitize(p.stem().string()), p.string(), paired_song(p), {}, {}, {}, p.string()};
+    found_.push_back({p.lexically_relative(root_), std::move(item)});
+  }
+
+  fs::path root_;
+  const DiscoverOptions& options_;
+  std::vector<fs::path> excluded_;
+  std::vector<fs::path> folders_;         // to search
+  std::vector<fs::path> links_;           // met, to follow once the real entries are taken
+  std::map<fs::path, fs::path> entered_;  // real folder → the path it was taken at
+  std::map<fs::path, fs::path> files_;    // real motion file → the path it was taken at
+  std::vector<Found> found_;
+  std::vector<Skipped> skipped_;
+};
+
+}  // namespace
+
+Discovery discover_items(const std::string& dir, const DiscoverOptions& options) {
   std::error_code ec;
   const fs::path root = fs::absolute(fs::path(dir), ec).lexically_normal();
   if (ec || !fs::is_directory(root, ec)) throw InputError(dir + ": not a folder");
-  std::vector<fs::path> excluded;
-  for (const auto& e : options.exclude) {
-    std::error_code eec;
-    fs::path p = fs::weakly_canonical(fs::absolute(fs::path(e), eec), eec);
-    excluded.push_back(p);
-  }
-  const auto is_excluded = [&](const fs::path& p) {
-    std::error_code cec;
-    const fs::path c = fs::weakly_canonical(p, cec);
-    return std::find(excluded.begin(), excluded.end(), c) != excluded.end();
-  };
+  return Search(root, options).run();
+}
 
-  std::vector<Found> found;
-  if (io::is_dance_folder(root.string())) {
-    found.push_back({root.filename(), Item{sanitize(root.filename().string()), root.string(), {}, {}, {}, {}, root.string()}});
-  } else {
-    // Breadth by folder: each folder's entries sorted, so that messages and order are stable.
-    std::vector<fs::path> folders = {root};
-    while (!folders.empty()) {
-      const fs::path folder = folders.back();
-      folders.pop_back();
-      std::vector<fs::path> entries;
-      std::error_code iec;
-      for (fs::directory_iterator it(folder, iec), end; !iec && it != end; it.increment(iec)) {
-        entries.push_back(it->path());
-      }
-      if (iec) throw InputError(folder.string() + ": cannot list the folder: " + iec.message());
-      std::sort(entries.begin(), entries.end());
-      for (const auto& p : entries) {
-        const std::string fname = p.filename().string();
-        if (fname.empty() || fname.front() == '.') continue;
-        std::error_code sec;
-        const auto st = fs::symlink_status(p, sec);
-        const bool is_dir = fs::is_directory(p, sec);
-        if (is_dir) {
-          if (fs::is_symlink(st)) continue;  // never followed: no cycles, no duplicates
-          if (is_excluded(p)) continue;
-          if (io::is_dance_folder(p.string())) {
-            found.push_back({p.lexically_relative(root), Item{sanitize(fname), p.string(), {}, {}, {}, {}, p.string()}});
-            continue;
-          }
-          if (fs::exists(p / "result.json", sec)) continue;  // an analysis's output folder
-          if (options.recursive) folders.push_back(p);
-          continue;
-        }
-        if (!fs::is_regular_file(p, sec) || !is_motion_file(p)) continue;
-        Item item{sanitize(p.stem().string()), p.string(), paired_song(p), {}, {}, {}, p.string()};
-        found.push_back({p.lexically_relative(root), std::move(item)});
-      }
-    }
-  }
-  make_unique_names(found);
-  std::vector<Item> items;
-  items.reserve(found.size());
-  for (auto& f : found) items.push_back(std::move(f.item));
-  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.name < b.name; });
-  return items;
+std::vector<Item> discover(const std::string& dir, const DiscoverOptions& options) {
+  return discover_items(dir, options).items;
 }
 
 std::vector<Item> read_manifest(const std::string& path) {

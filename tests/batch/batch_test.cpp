@@ -68,11 +68,16 @@ TEST(BatchDiscover, PairsSongsByStemAndSkipsWhatIsNotInput) {
   write_text(in / "prev" / "result.json", "{}");  // an analysis's output
   write_text(in / "prev" / "energy.csv", "");
   write_text(in / "out" / "k.csv", "");  // the batch's own output folder
-  fs::create_directory_symlink(in / "sub", in / "link");  // not followed
+  fs::create_directory_symlink(in / "sub", in / "link");  // followed: the same folder as sub
 
   DiscoverOptions o;
   o.exclude.push_back((in / "out").string());
-  const auto items = discover(in.string(), o);
+  const Discovery d = discover_items(in.string(), o);
+  ASSERT_EQ(d.skipped.size(), 1U);
+  EXPECT_EQ(d.skipped[0].path, (in / "link").string());
+  EXPECT_EQ(d.skipped[0].reason, "duplicate target: " + fs::canonical(in / "sub").string() +
+                                     " is already searched, as " + (in / "sub").string());
+  const auto& items = d.items;
   std::vector<std::string> names;
   for (const auto& it : items) names.push_back(it.name);
   // The exact set and order (sorted by name): names collide → relative path; unique ones keep the stem.
@@ -112,6 +117,110 @@ TEST(BatchDiscover, AFolderThatIsADanceFolderIsOneItem) {
   const auto items = discover((tmp / "D").string());
   ASSERT_EQ(items.size(), 1U);
   EXPECT_EQ(items[0].name, "D");
+}
+
+// Issue 20: a dataset linked into a working folder is ordinary. Links are followed; a loop, a
+// second link to the same place and a link to nothing are skipped, each named with its reason.
+TEST(BatchDiscover, SymbolicLinksAreFollowedAndWhatIsSkippedIsNamed) {
+  TempDir tmp;
+  const fs::path data = tmp / "data", in = tmp / "in", out = tmp / "out";
+  write_text(data / "DANCE_A" / "skeletons.json", "{}");
+  write_text(data / "DANCE_B" / "skeletons.json", "{}");
+  write_text(data / "takes" / "t.c3d", "");
+  write_text(data / "takes" / "t.wav", "");
+  write_text(in / "sub" / "keep.bvh", "");
+  write_text(out / "summary.csv", "");
+  fs::create_directory_symlink(data / "DANCE_A", in / "A");
+  fs::create_directory_symlink(data / "DANCE_B", in / "B");
+  fs::create_directory_symlink(data / "DANCE_A", in / "A_again");  // the same dance twice
+  fs::create_directory_symlink(in, in / "loop");                   // the folder itself
+  fs::create_directory_symlink("..", in / "sub" / "up");           // its parent, relatively
+  fs::create_directory_symlink(tmp / "nowhere", in / "dangling");
+  fs::create_symlink(in / "ping", in / "pong");                   // two links that lead to
+  fs::create_symlink(in / "pong", in / "ping");                   // each other
+  fs::create_symlink(data / "takes" / "t.c3d", in / "take.c3d");  // a link to a file
+  fs::create_symlink(data / "takes" / "t.c3d", in / "take_again.c3d");
+  fs::create_directory_symlink(out, in / "results");           // the batch's own output
+  fs::create_directory_symlink(data / "takes", in / "takes");  // a folder of takes
+
+  DiscoverOptions o;
+  o.exclude.push_back(out.string());
+  const Discovery d = discover_items(in.string(), o);
+  std::vector<std::string> names;
+  for (const auto& it : d.items) names.push_back(it.name);
+  // t.c3d is met first through the file link take.c3d (links are followed in name order).
+  EXPECT_EQ(names, (std::vector<std::string>{"A", "B", "keep", "take"}));
+  const auto m = by_name(d.items);
+  EXPECT_EQ(m.at("A").motion, (in / "A").string());
+  EXPECT_EQ(m.at("take").motion, (in / "take.c3d").string());
+
+  std::map<std::string, std::string> why;
+  for (const auto& s : d.skipped) why[fs::path(s.path).lexically_relative(in).string()] = s.reason;
+  const std::string real_a = fs::canonical(data / "DANCE_A").string();
+  const std::string real_t = fs::canonical(data / "takes" / "t.c3d").string();
+  EXPECT_EQ(why["A_again"],
+            "duplicate target: " + real_a + " is already an item, found as " + (in / "A").string());
+  EXPECT_EQ(why["loop"], "link loop: it leads to " + fs::canonical(in).string() +
+                             ", a folder that holds the link");
+  EXPECT_EQ(why["sub/up"], "link loop: it leads to " + fs::canonical(in).string() +
+                               ", a folder that holds the link");
+  EXPECT_EQ(why["dangling"],
+            "dangling link: its target " + (tmp / "nowhere").string() + " does not exist");
+  EXPECT_THAT(why["ping"], HasSubstr("link loop: links that lead to each other"));
+  EXPECT_THAT(why["pong"], HasSubstr("link loop: links that lead to each other"));
+  EXPECT_EQ(why["take_again.c3d"], "duplicate target: " + real_t +
+                                       " is already an item, found as " +
+                                       (in / "take.c3d").string());
+  EXPECT_EQ(why["results"],
+            "it leads to an excluded folder (the batch's --out): " + fs::canonical(out).string());
+  // takes/t.c3d: already an item through the file link.
+  EXPECT_EQ(why["takes/t.c3d"], "duplicate target: " + real_t + " is already an item, found as " +
+                                    (in / "take.c3d").string());
+  EXPECT_EQ(d.skipped.size(), 9U);
+  // discover() gives the same items.
+  EXPECT_EQ(discover(in.string(), o).size(), d.items.size());
+}
+
+// A folder reached both directly and through a link is taken at its real place, whatever the
+// names' order; --no-recursive still takes linked dance folders (they are items, not searched).
+TEST(BatchDiscover, RealFoldersWinOverLinksToThem) {
+  TempDir tmp;
+  const fs::path in = tmp / "in";
+  write_text(in / "real" / "DANCE_C" / "skeletons.json", "{}");
+  write_text(tmp / "elsewhere" / "DANCE_D" / "skeletons.json", "{}");
+  fs::create_directory_symlink(in / "real" / "DANCE_C", in / "a_link");  // sorts before "real"
+  fs::create_directory_symlink(tmp / "elsewhere" / "DANCE_D", in / "D");
+  const Discovery d = discover_items(in.string());
+  ASSERT_EQ(d.items.size(), 2U);
+  EXPECT_EQ(d.items[0].name, "D");
+  EXPECT_EQ(d.items[1].name, "DANCE_C");
+  EXPECT_EQ(d.items[1].motion, (in / "real" / "DANCE_C").string());
+  ASSERT_EQ(d.skipped.size(), 1U);
+  EXPECT_EQ(d.skipped[0].path, (in / "a_link").string());
+  EXPECT_THAT(d.skipped[0].reason, HasSubstr("found as " + (in / "real" / "DANCE_C").string()));
+  DiscoverOptions flat;
+  flat.recursive = false;
+  const Discovery top = discover_items(in.string(), flat);
+  ASSERT_EQ(top.items.size(), 2U);  // a_link (DANCE_C is not searched for) and D
+  EXPECT_EQ(top.items[0].name, "D");
+  EXPECT_EQ(top.items[1].name, "a_link");
+  EXPECT_TRUE(top.skipped.empty());
+}
+
+// The shared dances linked one by one into a working folder: the same items as the folder itself.
+TEST(BatchDiscover, LinkedSharedDancesAreTheSameItems) {
+  KEYPOSE_REQUIRE_SHARED(dances, "dance");
+  TempDir tmp;
+  const auto direct = discover(dances.string());
+  ASSERT_FALSE(direct.empty());
+  for (const auto& it : direct) fs::create_directory_symlink(it.motion, tmp / it.name);
+  const Discovery linked = discover_items(tmp.path().string());
+  ASSERT_EQ(linked.items.size(), direct.size());
+  for (std::size_t k = 0; k < direct.size(); ++k) {
+    EXPECT_EQ(linked.items[k].name, direct[k].name);
+    EXPECT_EQ(fs::canonical(linked.items[k].motion), fs::canonical(direct[k].motion));
+  }
+  EXPECT_TRUE(linked.skipped.empty());
 }
 
 TEST(BatchDiscover, NotAFolderIsAnInputError) {
@@ -513,6 +622,38 @@ TEST_F(BatchRun, BrokenFileFailsTheOthersSucceedThenResumeForceAndChangedOptions
   fs::last_write_time(config, fs::last_write_time(config) + std::chrono::seconds(5));
   EXPECT_EQ(item_state(items[1], changed), ItemState::changed);
   EXPECT_EQ(item_state(items[2], changed), ItemState::finished);
+}
+
+// Issue 20, "must show": a folder of symbolically linked dance folders (with a loop and a dangling
+// link among them) runs every item, with the same results as the real folders.
+TEST_F(BatchRun, SymlinkedDanceFoldersRunEveryItem) {
+  TempDir tmp;
+  const fs::path in = tmp / "linked";
+  fs::create_directories(in);
+  for (int k = 0; k < 3; ++k) {
+    const std::string name = "demo" + std::to_string(k);
+    fs::create_directory_symlink(corpus() / name, in / name);
+  }
+  fs::create_directory_symlink(in, in / "loop");
+  fs::create_directory_symlink(tmp / "gone", in / "gone");
+  const Discovery d = discover_items(in.string());
+  ASSERT_EQ(d.items.size(), 3U);
+  ASSERT_EQ(d.skipped.size(), 2U);
+  EXPECT_THAT(d.skipped[0].reason, HasSubstr("dangling link"));
+  EXPECT_THAT(d.skipped[1].reason, HasSubstr("link loop"));
+  const auto rs = run(d.items, options(tmp / "out", 1));
+  ASSERT_EQ(rs.size(), 3U);
+  std::vector<Item> real;
+  for (const auto& it : discover(corpus().string())) {
+    if (it.name.rfind("demo", 0) == 0) real.push_back(it);
+  }
+  const auto direct = run(real, options(tmp / "direct", 1));
+  for (const auto& r : rs) EXPECT_EQ(r.status, "ok") << r.name << ": " << r.error;
+  std::vector<ItemRecord> a = rs, b = direct;
+  for (auto* v : {&a, &b}) {
+    for (auto& r : *v) r.motion = r.audio = "";  // the paths differ: through the link or not
+  }
+  EXPECT_EQ(stable_csv(a), stable_csv(b));
 }
 
 TEST_F(BatchRun, KilledRunLeavesNoHalfOutputAndItsStagingIsRemoved) {

@@ -109,6 +109,42 @@ TEST_F(BatchCli, AllOkExitsZero) {
   EXPECT_TRUE(fs::exists(tmp / "o" / "dance0" / "result.json"));
 }
 
+// Issue 20: `keypose batch` over a folder of linked dance folders finishes with every item; what
+// it skipped (a loop, a dangling link, a link to its own output) is named on stderr, with --quiet
+// too.
+TEST_F(BatchCli, SymlinkedDanceFoldersAllRunAndTheSkippedAreNamed) {
+  TempDir tmp;
+  const fs::path in = tmp / "in", out = tmp / "out";
+  fs::create_directories(in);
+  fs::create_directories(out);
+  fs::create_directory_symlink(corpus() / "dance0", in / "first");
+  fs::create_directory_symlink(corpus() / "dance1", in / "second");
+  fs::create_directory_symlink(corpus() / "dance1", in / "second_again");
+  fs::create_directory_symlink(in, in / "loop");
+  fs::create_directory_symlink(tmp / "nowhere", in / "dangling");
+  fs::create_directory_symlink(out, in / "runs");
+  const auto r = run_cli("batch " + q(in) + " --out " + q(out) + " --jobs 1 --report none --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("batch    2 items: 2 ok (0 finished earlier), 0 failed"));
+  EXPECT_TRUE(fs::exists(out / "first" / "result.json"));
+  EXPECT_TRUE(fs::exists(out / "second" / "result.json"));
+  EXPECT_THAT(r.err, HasSubstr("keypose batch: skipped " + (in / "loop").string() + ": link loop"));
+  EXPECT_THAT(
+      r.err, HasSubstr("keypose batch: skipped " + (in / "dangling").string() + ": dangling link"));
+  EXPECT_THAT(r.err, HasSubstr("keypose batch: skipped " + (in / "second_again").string() +
+                               ": duplicate target"));
+  EXPECT_THAT(r.err, HasSubstr("keypose batch: skipped " + (in / "runs").string() +
+                               ": it leads to an excluded folder"));
+  // Nothing but links that lead nowhere: "no items found", after naming them.
+  const fs::path empty = tmp / "empty";
+  fs::create_directories(empty);
+  fs::create_directory_symlink(tmp / "nowhere", empty / "dangling");
+  const auto none = run_cli("batch " + q(empty) + " --out " + q(tmp / "o2"));
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_THAT(none.err, HasSubstr("skipped " + (empty / "dangling").string() + ": dangling link"));
+  EXPECT_THAT(none.err, HasSubstr("no items found (1 entry skipped, named above"));
+}
+
 TEST_F(BatchCli, UsageErrorsExitOne) {
   TempDir tmp;
   EXPECT_EQ(run_cli("batch --out " + q(tmp / "o")).exit_code, 1);  // no INPUT

@@ -1063,11 +1063,19 @@ int run_batch(const BatchFlags& f) {
   if (f.input.empty()) throw keypose::OptionError("INPUT: a folder or a manifest is needed (or --merge DIR…)");
   std::error_code ec;
   std::vector<kb::Item> items;
+  std::size_t skipped = 0;  // entries discovery passed over, named on stderr
   if (fs::is_directory(f.input, ec)) {
     kb::DiscoverOptions d;
     d.exclude.push_back(f.out);
     d.recursive = !f.no_recursive;
-    items = kb::discover(f.input, d);
+    kb::Discovery found = kb::discover_items(f.input, d);
+    items = std::move(found.items);
+    skipped = found.skipped.size();
+    // What discovery passed over (links that loop, repeat or lead nowhere), even with --quiet:
+    // an item missing from the run is never silent.
+    for (const auto& s : found.skipped) {
+      std::fprintf(stderr, "keypose batch: skipped %s: %s\n", s.path.c_str(), s.reason.c_str());
+    }
   } else {
     items = kb::read_manifest(f.input);
   }
@@ -1103,7 +1111,13 @@ int run_batch(const BatchFlags& f) {
     }
     return kExitOk;
   }
-  if (items.empty()) throw keypose::InputError(f.input + ": no items found (docs/batch.md: discovery rules)");
+  if (items.empty()) {
+    throw keypose::InputError(
+        f.input + ": no items found (" +
+        (skipped > 0 ? count_of(skipped, "entry", "entries") + " skipped, named above; "
+                     : std::string()) +
+        "docs/batch.md: discovery rules)");
+  }
   std::optional<kb::Progress> progress;  // none with --quiet
   if (!f.quiet) {
     progress.emplace(stderr, ::isatty(::fileno(stderr)) != 0, items.size());

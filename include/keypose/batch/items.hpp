@@ -28,16 +28,37 @@ struct DiscoverOptions {
   /// Folders not to enter (absolute or relative): the batch's own output folder is added by the
   /// CLI so that a rerun never takes its results for input.
   std::vector<std::string> exclude;
-  bool recursive = true;  ///< descend into sub-folders (symbolic links to folders are not followed)
+  bool recursive = true;  ///< descend into sub-folders (and into symbolic links to folders)
+};
+
+/// An entry of the input folder that discovery passed over, and why: a symbolic link that loops,
+/// that leads where an earlier item or folder already is, or that leads nowhere; a link to an
+/// excluded folder. (Hidden entries, files that are not motion, and analysis outputs are passed
+/// over without a word.)
+struct Skipped {
+  std::string path;    ///< the entry as found under the input folder
+  std::string reason;  ///< "link loop: …", "duplicate target: …", "dangling link: …", …
+};
+
+/// The items a folder holds and what was skipped on the way.
+struct Discovery {
+  std::vector<Item> items;       ///< as discover() returns them
+  std::vector<Skipped> skipped;  ///< in the order met
 };
 
 /// Finds the items under `dir` (docs/batch.md, "Discovery"): each dance folder (a folder holding
 /// skeletons.json; not entered further) and each motion file (.c3d .bvh .amc .trc .csv), paired
 /// with the song of the same stem beside it (.wav, else .flac, .ogg, .mp3). Hidden entries, the
 /// excluded folders and folders holding a result.json (outputs of `keypose analyze`) are skipped.
+/// Symbolic links are followed, real folders first: a link that leads back to a folder holding
+/// it (a loop), to a folder, dance folder or file already taken by another path (a duplicate),
+/// or to nothing (dangling) is skipped and listed in Discovery::skipped.
 /// Names are the folder name or the file's stem; names that collide are made unique from the
 /// relative path (`a/x.c3d` → `a__x.c3d`), then with `~2`, `~3`… in path order. Sorted by name.
 /// Throws InputError when `dir` is not a readable folder.
+Discovery discover_items(const std::string& dir, const DiscoverOptions& options = {});
+
+/// discover_items(dir, options).items.
 std::vector<Item> discover(const std::string& dir, const DiscoverOptions& options = {});
 
 /// Reads a CSV manifest (docs/batch.md, "Manifest"): a header line naming the columns
