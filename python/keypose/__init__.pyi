@@ -120,14 +120,15 @@ class Motion:
     def warnings(self) -> list[str]: ...
     def __len__(self) -> int: ...
 
-def read_motion(path: PathLike, *, rate_hz: float = 0.0, asf: PathLike | None = None,
+def read_motion(path: PathLike, *, rate_hz: float = 0.0, asf: PathLike | None = None, take: str = "",
                 dance_clock: Literal["span", "nominal"] = "span", frozen_min_frames: int = 2,
                 up_axis: str | None = None,
                 gap_fill: Literal["none", "linear", "cubic"] = "cubic", max_gap_s: float = 0.25,
                 lowpass_hz: float = 0.0, centre: Names = "", heading: Names = "") -> Motion:
-    """Reads any supported motion (dance folder, .c3d, .bvh, .amc, .trc, .csv) and prepares it."""
+    """Reads any supported motion (dance folder, .c3d, .bvh, .amc, .trc, .csv, .fbx, .gltf, .glb, .dae) and prepares it."""
 
-def read_raw_motion(path: PathLike, rate_hz: float = 0.0, asf: PathLike | None = None) -> RawMotion:
+def read_raw_motion(path: PathLike, rate_hz: float = 0.0, asf: PathLike | None = None,
+                    take: str = "") -> RawMotion:
     """Reads a motion as stored, without preparation."""
 
 def prepare(raw: RawMotion, *, frozen_min_frames: int = 2, up_axis: str | None = None,
@@ -406,7 +407,7 @@ class Analysis:
               figures: Literal["none", "svg"] = "none") -> list[str]: ...
 
 def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
-            rate_hz: float = 0.0, asf: PathLike | None = None,
+            rate_hz: float = 0.0, asf: PathLike | None = None, take: str = "",
             dance_clock: Literal["span", "nominal"] = "span", audio_offset_s: float | None = None,
             sync: Literal["auto", "off"] = "auto", sync_search_s: float = 0.0,
             sync_max_drift: float = 0.03, beat_level: Literal["auto", "music"] = "auto",
@@ -424,7 +425,7 @@ def analyze(motion: PathLike | Motion, audio: PathLike | None = None, *,
     """The method end to end: exactly the dict of result.json."""
 
 def analysis(motion: PathLike | Motion, audio: PathLike | None = None, *,
-             rate_hz: float = 0.0, asf: PathLike | None = None,
+             rate_hz: float = 0.0, asf: PathLike | None = None, take: str = "",
              dance_clock: Literal["span", "nominal"] = "span", audio_offset_s: float | None = None,
              sync: Literal["auto", "off"] = "auto", sync_search_s: float = 0.0,
              sync_max_drift: float = 0.03, beat_level: Literal["auto", "music"] = "auto",

@@ -50,7 +50,9 @@ TEST(MotionFile, DetectFormatByFolderAndExtension) {
     MotionFormat format;
   } cases[] = {{"a.c3d", MotionFormat::c3d}, {"b.C3D", MotionFormat::c3d}, {"c.bvh", MotionFormat::bvh},
                {"d.BvH", MotionFormat::bvh}, {"05_02.amc", MotionFormat::amc}, {"e.trc", MotionFormat::trc},
-               {"f.TRC", MotionFormat::trc}, {"g.csv", MotionFormat::csv}};
+               {"f.TRC", MotionFormat::trc}, {"g.csv", MotionFormat::csv}, {"h.fbx", MotionFormat::fbx},
+               {"i.FBX", MotionFormat::fbx}, {"j.gltf", MotionFormat::gltf}, {"k.glb", MotionFormat::gltf},
+               {"l.dae", MotionFormat::collada}};
   for (const auto& c : cases) EXPECT_EQ(detect_format((tmp / c.name).string()), c.format) << c.name;
   for (const char* bad : {"x.txt", "noextension", "y.json"}) {
     try {
@@ -59,7 +61,7 @@ TEST(MotionFile, DetectFormatByFolderAndExtension) {
     } catch (const InputError& e) {
       EXPECT_THAT(e.what(), HasSubstr(bad));
       EXPECT_THAT(e.what(), HasSubstr(".c3d, .bvh, .amc"));
-      EXPECT_THAT(e.what(), HasSubstr(".trc or .csv"));
+      EXPECT_THAT(e.what(), HasSubstr(".trc, .csv, .fbx, .gltf, .glb or .dae"));
     }
   }
   fs::create_directory(tmp / "empty");

@@ -104,3 +104,18 @@ def test_shape_errors(demo_input):
         keypose.Basis.fit(poses, [0, 10**6])
     with pytest.raises(ValueError, match="axis 2"):
         keypose.RawMotion(np.zeros((4, 2, 2)), rate_hz=10.0)
+
+
+ANIMATION = __import__("pathlib").Path(__file__).resolve().parents[1] / "data" / "animation"
+
+
+def test_take_of_an_animation_file(tmp_path):
+    fbx = str(ANIMATION / "cmu_01_01.fbx")
+    raw = keypose.read_raw_motion(fbx, take="cmu_01_01")
+    assert raw.frames == 120 and raw.rate_hz == 120.0
+    assert keypose.read_motion(fbx, take="cmu_01_01").frames == 120
+    with pytest.raises(keypose.InputError, match='no animation named "walk"; the file\'s are "cmu_01_01"'):
+        keypose.read_raw_motion(fbx, take="walk")
+    with pytest.raises(keypose.OptionError, match="take"):
+        (tmp_path / "a.bvh").write_text("HIERARCHY\n")
+        keypose.read_motion(str(tmp_path / "a.bvh"), take="x")
