@@ -28,8 +28,10 @@ add_library(keypose_warnings INTERFACE)
 target_compile_options(keypose_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion $<$<BOOL:${KEYPOSE_WERROR}>:-Werror>)
 if(KEYPOSE_SANITIZE)
+  # -O1 in the Debug build: the suite runs about twice as fast under the sanitizers as at -O0, and
+  # ASan and UBSan still see every access and operation (the optimiser removes no checks).
   target_compile_options(keypose_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined)
+                         -fno-sanitize-recover=undefined $<$<CONFIG:Debug>:-O1>)
   target_link_options(keypose_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 if(KEYPOSE_FUZZ)

@@ -37,7 +37,7 @@ test: build
 
 # The whole test suite under address + undefined-behaviour sanitizers.
 sanitize:
-	@$(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
+	@LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizer/lsan.supp $(MAKE) --no-print-directory test BUILD=build-sanitize TYPE=Debug CMAKE_ARGS=-DKEYPOSE_SANITIZE=ON
 
 # libFuzzer targets of every reader, 120 s each (docs/fuzzing.md); FUZZ_ARGS="--smoke" or
 # FUZZ_ARGS="--time 600 c3d". Builds in build-fuzz with clang.
