@@ -28,10 +28,12 @@ add_library(keypose_warnings INTERFACE)
 target_compile_options(keypose_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion $<$<BOOL:${KEYPOSE_WERROR}>:-Werror>)
 if(KEYPOSE_SANITIZE)
-  # -O1 in the Debug build: the suite runs about twice as fast under the sanitizers as at -O0, and
-  # ASan and UBSan still see every access and operation (the optimiser removes no checks).
+  # -O1 in the Debug build: the suite runs faster under the sanitizers than at -O0, and ASan and
+  # UBSan still see every access and operation. GCC's -Wmaybe-uninitialized is off in this build
+  # only: with the sanitizers' instrumentation at -O1 it reports std::regex's own std::function
+  # members (libstdc++ 12), which the -O2 build, where the warning stays on, does not.
   target_compile_options(keypose_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined $<$<CONFIG:Debug>:-O1>)
+                         -fno-sanitize-recover=undefined $<$<CONFIG:Debug>:-O1 -Wno-maybe-uninitialized>)
   target_link_options(keypose_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 if(KEYPOSE_FUZZ)

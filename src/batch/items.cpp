@@ -168,7 +168,7 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 const std::vector<std::string>& motion_extensions() {
-  static const std::vector<std::string> exts = {".c3d", ".bvh", ".amc", ".trc", ".csv"};
+  static const std::vector<std::string> exts = {".c3d", ".bvh", ".amc", ".trc", ".csv", ".fbx", ".gltf", ".glb", ".dae"};
   return exts;
 }
 

@@ -12,7 +12,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <array>
+#include <cctype>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -780,6 +783,58 @@ Scene checked_scene(const aiScene* s, const Assimp::Importer& imp, const std::st
   return load_scene(s, name, kind);
 }
 
+// assimp 5.2's Collada reader does not return from a numeric array holding a character that is no
+// part of a number (fuzz/animation_fuzz.cpp found "147`128" in a <p>: the parser stops advancing).
+// Before a Collada document reaches it, the contents of <p>, <vcount>, <v>, <h>, <int_array> (whole
+// numbers) and <float_array> (decimals, with a point or a comma, nan, inf) are checked here, naming
+// the byte.
+void guard_collada(std::string_view text, const std::string& name) {
+  if (text.find("<COLLADA") == std::string_view::npos) return;
+  static constexpr std::array<std::pair<std::string_view, bool>, 6> kArrays = {{
+      {"p", false}, {"vcount", false}, {"v", false}, {"h", false}, {"int_array", false}, {"float_array", true}}};
+  for (std::size_t at = text.find('<'); at != std::string_view::npos; at = text.find('<', at + 1)) {
+    std::size_t end = at + 1;
+    while (end < text.size() && (std::isalnum(static_cast<unsigned char>(text[end])) != 0 || text[end] == '_')) ++end;
+    const std::string_view tag = text.substr(at + 1, end - at - 1);
+    const auto it = std::find_if(kArrays.begin(), kArrays.end(), [&](const auto& a) { return a.first == tag; });
+    if (it == kArrays.end() || end >= text.size() || (text[end] != '>' && text[end] != ' ' && text[end] != '\t' &&
+                                                       text[end] != '\n' && text[end] != '\r')) {
+      continue;
+    }
+    const std::size_t open_end = text.find('>', end);
+    if (open_end == std::string_view::npos) return;  // assimp's XML parser refuses the rest
+    if (text[open_end - 1] == '/') continue;        // <p/>
+    const std::size_t close = text.find('<', open_end + 1);
+    const std::size_t stop = close == std::string_view::npos ? text.size() : close;
+    for (std::size_t i = open_end + 1; i < stop;) {
+      while (i < stop && std::isspace(static_cast<unsigned char>(text[i])) != 0) ++i;
+      std::size_t j = i;
+      while (j < stop && std::isspace(static_cast<unsigned char>(text[j])) == 0) ++j;
+      if (j == i) break;
+      std::string token(text.substr(i, j - i));
+      for (char& c : token) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      bool ok = true;
+      if (it->second) {
+        const std::string_view bare = token.front() == '-' || token.front() == '+' ? std::string_view(token).substr(1)
+                                                                                     : std::string_view(token);
+        ok = bare == "nan" || bare == "inf" || bare == "infinity" ||
+             (!bare.empty() && bare.find_first_not_of("0123456789.,e+-") == std::string_view::npos &&
+              bare.find_first_of("0123456789") != std::string_view::npos);
+      } else {
+        ok = token.find_first_not_of("0123456789+-") == std::string::npos &&
+             token.find_first_of("0123456789") != std::string::npos;
+      }
+      if (!ok) {
+        throw InputError(name + ": byte " + std::to_string(i) + ": <" + std::string(tag) + "> holds \"" +
+                         std::string(text.substr(i, std::min<std::size_t>(j - i, 20))) +
+                         "\", not a number (a Collada array of numbers; assimp cannot read past it)");
+      }
+      i = j;
+    }
+    at = stop == text.size() ? stop - 1 : stop - 1;
+  }
+}
+
 Imported import_file(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path + ": no such file");
@@ -792,6 +847,13 @@ Imported import_file(const std::string& path) {
   if (size == 0) throw InputError(path + ": the file is empty");
   const std::string ext = lower_extension(path);
   const Kind kind = kind_of(ext == "glb" || ext == "gltf" ? "gltf" : ext);
+  {
+    // What assimp must not see (guard_collada), whatever the extension: assimp goes by content too.
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes(static_cast<std::size_t>(size), '\0');
+    if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) throw InputError(path + ": cannot be read");
+    guard_collada(bytes, path);
+  }
   Imported out;
   out.importer = std::make_unique<Assimp::Importer>();
   configure(*out.importer);
@@ -1015,6 +1077,7 @@ motion::RawMotion read_animation_bytes(std::span<const std::uint8_t> bytes, cons
   if (bytes.size() > kMaxFileBytes) throw InputError(name + ": over the reader's size limit");
   if (bytes.empty()) throw InputError(name + ": the file is empty");
   const Kind kind = kind_of(hint == "glb" ? "gltf" : hint);
+  guard_collada(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), name);
   Assimp::Importer imp;
   configure(imp);
   const aiScene* s = nullptr;

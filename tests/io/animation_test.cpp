@@ -548,6 +548,15 @@ TEST(AnimationCli, InfoConvertAndAnalyzeTakeAnimationFiles) {
   }
   EXPECT_FALSE(keys[0].empty());
   EXPECT_EQ(keys[0], keys[1]);
+
+  // batch discovers animation files as motion items, paired with a song by stem.
+  const fs::path in = tmp / "in";
+  fs::create_directories(in);
+  fs::copy_file(fixtures() / "bandai_dance.glb", in / "bandai_dance.glb");
+  fs::copy_file(song, in / "bandai_dance.wav");
+  const test::CliRun b = run_cli("batch " + q(in) + " --out " + q(tmp / "runs") + " --quiet");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_THAT(test::read_text(tmp / "runs" / "summary.csv"), HasSubstr("\nbandai_dance,ok,"));
 }
 
 }  // namespace
