@@ -23,6 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using test::fact;
 using test::index_of;
 using test::point;
@@ -390,6 +391,26 @@ TEST(AnimationModels, StaticMeshesAndMorphTargetsAreNoSkeletalAnimation) {
   }
   const std::string morph = (kModels / "glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string();
   EXPECT_THAT(test::input_error([&] { read_motion(morph); }), HasSubstr("morph targets"));
+}
+
+TEST(AnimationModels, AColladaArrayWithAStrayCharacterIsRefusedBeforeAssimpHangsOnIt) {
+  KEYPOSE_REQUIRE_MODELS();
+  TempDir tmp;
+  std::string text = test::read_text(kModels / "Collada/box_nested_animation.dae");
+  const std::size_t p = text.find("<p>");
+  ASSERT_NE(p, std::string::npos);
+  const std::size_t space = text.find(' ', p);
+  text[space] = '`';  // "0`1": assimp 5.2 loops for ever on it (fuzz/animation_fuzz.cpp)
+  for (const char* name : {"stray.dae", "stray.fbx"}) {  // assimp goes by content too
+    test::write_text(tmp / name, text);
+    const std::string err = test::input_error([&] { read_motion((tmp / name).string()); });
+    EXPECT_THAT(err, HasSubstr("byte " + std::to_string(space - 1) + ": <p> holds"));
+    EXPECT_THAT(err, HasSubstr("not a number"));
+  }
+  // Decimal commas are numbers to assimp: not refused by the check.
+  const std::string commas = test::input_error([&] { read_motion((kModels / "Collada/earthCylindrical.DAE").string()); });
+  EXPECT_THAT(commas, Not(HasSubstr("not a number")));
+  EXPECT_THAT(commas, HasSubstr("no skeletal animation"));
 }
 
 // ---- Blender's conversions of the shared takes (scripts/blender-fixtures) -------------------------
