@@ -22,6 +22,7 @@
 
 #include "core/text_internal.hpp"
 #include "keypose/error.hpp"
+#include "keypose/pause/energy.hpp"
 #include "pipeline/recorded_internal.hpp"
 
 namespace keypose::compare {
@@ -69,13 +70,8 @@ bool has(const std::string& s, std::initializer_list<const char*> words) {
                      [&](const char* w) { return s.find(w) != std::string::npos; });
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
+// The median of the finite values (the mean of the middle two of an even count); NaN for none.
+double median(std::vector<double> v) { return pause::quantile(std::move(v), 0.5); }
 
 std::string list_names(const std::vector<std::string>& names, std::size_t max = 8) {
   std::string out;
