@@ -831,7 +831,7 @@ void guard_collada(std::string_view text, const std::string& name) {
       }
       i = j;
     }
-    at = stop == text.size() ? stop - 1 : stop - 1;
+    at = stop - 1;  // the search goes on from the array's end
   }
 }
 
