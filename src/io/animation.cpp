@@ -783,29 +783,83 @@ Scene checked_scene(const aiScene* s, const Assimp::Importer& imp, const std::st
   return load_scene(s, name, kind);
 }
 
-// assimp 5.2's Collada reader does not return from a numeric array holding a character that is no
-// part of a number (fuzz/animation_fuzz.cpp found "147`128" in a <p>: the parser stops advancing).
-// Before a Collada document reaches it, the contents of <p>, <vcount>, <v>, <h>, <int_array> (whole
-// numbers) and <float_array> (decimals, with a point or a comma, nan, inf) are checked here, naming
-// the byte.
+// The value of attribute `key` in an opening tag's text ("" when absent).
+std::string_view attribute(std::string_view tag, std::string_view key) {
+  for (std::size_t at = tag.find(key); at != std::string_view::npos; at = tag.find(key, at + 1)) {
+    const bool starts = at > 0 && std::isspace(static_cast<unsigned char>(tag[at - 1])) != 0;
+    std::size_t i = at + key.size();
+    if (!starts || i >= tag.size() || tag[i] != '=' || i + 1 >= tag.size()) continue;
+    const char quote = tag[i + 1];
+    if (quote != '"' && quote != '\'') continue;
+    const std::size_t close = tag.find(quote, i + 2);
+    if (close == std::string_view::npos) return {};
+    return tag.substr(i + 2, close - i - 2);
+  }
+  return {};
+}
+
+// A whole number of at most 15 digits in an attribute; nullopt otherwise.
+std::optional<std::size_t> count_of(std::string_view text) {
+  if (text.empty() || text.size() > 15 || text.find_first_not_of("0123456789") != std::string_view::npos) {
+    return std::nullopt;
+  }
+  std::size_t n = 0;
+  for (char c : text) n = n * 10 + static_cast<std::size_t>(c - '0');
+  return n;
+}
+
+// assimp 5.2's Collada reader trusts a document's numeric arrays: it does not return from an array
+// holding a character that is no part of a number (fuzz/animation_fuzz.cpp found "147`128" in a
+// <p>: the parser stops advancing), and it asserts (an abort) when an accessor reaches past the
+// values its array holds (a <float_array count="2"> of three values under an accessor of three).
+// Before a Collada document reaches it, keypose checks: the tokens of <p>, <vcount>, <v>, <h>,
+// <int_array> (whole numbers) and <float_array> (decimals with a point or a comma, nan, inf); that
+// an array's count attribute is the number of its values; and that each <accessor>'s
+// offset + count × stride stays within the array it names. The error names the byte.
 void guard_collada(std::string_view text, const std::string& name) {
   if (text.find("<COLLADA") == std::string_view::npos) return;
   static constexpr std::array<std::pair<std::string_view, bool>, 6> kArrays = {{
       {"p", false}, {"vcount", false}, {"v", false}, {"h", false}, {"int_array", false}, {"float_array", true}}};
+  auto fail = [&](std::size_t at, const std::string& what) {
+    throw InputError(name + ": byte " + std::to_string(at) + ": " + what +
+                     " (assimp's Collada reader cannot be trusted with it)");
+  };
+  std::unordered_map<std::string, std::size_t> values_of;  // array id → its values
+  struct Accessor {
+    std::size_t at, count, stride, offset;
+    std::string source;
+  };
+  std::vector<Accessor> accessors;
   for (std::size_t at = text.find('<'); at != std::string_view::npos; at = text.find('<', at + 1)) {
     std::size_t end = at + 1;
     while (end < text.size() && (std::isalnum(static_cast<unsigned char>(text[end])) != 0 || text[end] == '_')) ++end;
     const std::string_view tag = text.substr(at + 1, end - at - 1);
-    const auto it = std::find_if(kArrays.begin(), kArrays.end(), [&](const auto& a) { return a.first == tag; });
-    if (it == kArrays.end() || end >= text.size() || (text[end] != '>' && text[end] != ' ' && text[end] != '\t' &&
-                                                       text[end] != '\n' && text[end] != '\r')) {
-      continue;
-    }
+    if (end >= text.size()) break;
+    const char after = text[end];
+    if (after != '>' && after != '/' && std::isspace(static_cast<unsigned char>(after)) == 0) continue;
     const std::size_t open_end = text.find('>', end);
     if (open_end == std::string_view::npos) return;  // assimp's XML parser refuses the rest
-    if (text[open_end - 1] == '/') continue;        // <p/>
-    const std::size_t close = text.find('<', open_end + 1);
+    const std::string_view opening = text.substr(end, open_end - end);
+    if (tag == "accessor") {
+      Accessor acc{at, 0, 1, 0, std::string(attribute(opening, "source"))};
+      const auto count = count_of(attribute(opening, "count"));
+      const std::string_view stride = attribute(opening, "stride");
+      const std::string_view offset = attribute(opening, "offset");
+      const auto s_stride = stride.empty() ? std::optional<std::size_t>(1) : count_of(stride);
+      const auto s_offset = offset.empty() ? std::optional<std::size_t>(0) : count_of(offset);
+      if (!count || !s_stride || !s_offset) fail(at, "an <accessor> whose count, stride or offset is no whole number");
+      acc.count = *count;
+      acc.stride = *s_stride;
+      acc.offset = *s_offset;
+      accessors.push_back(std::move(acc));
+      continue;
+    }
+    const auto it = std::find_if(kArrays.begin(), kArrays.end(), [&](const auto& a) { return a.first == tag; });
+    if (it == kArrays.end()) continue;
+    const bool empty = text[open_end - 1] == '/';  // <p/>
+    const std::size_t close = empty ? open_end : text.find('<', open_end + 1);
     const std::size_t stop = close == std::string_view::npos ? text.size() : close;
+    std::size_t tokens = 0;
     for (std::size_t i = open_end + 1; i < stop;) {
       while (i < stop && std::isspace(static_cast<unsigned char>(text[i])) != 0) ++i;
       std::size_t j = i;
@@ -825,13 +879,37 @@ void guard_collada(std::string_view text, const std::string& name) {
              token.find_first_of("0123456789") != std::string::npos;
       }
       if (!ok) {
-        throw InputError(name + ": byte " + std::to_string(i) + ": <" + std::string(tag) + "> holds \"" +
-                         std::string(text.substr(i, std::min<std::size_t>(j - i, 20))) +
-                         "\", not a number (a Collada array of numbers; assimp cannot read past it)");
+        fail(i, "<" + std::string(tag) + "> holds \"" + std::string(text.substr(i, std::min<std::size_t>(j - i, 20))) +
+                    "\", not a number");
       }
+      ++tokens;
       i = j;
     }
+    if (tag == "int_array" || tag == "float_array") {
+      const std::string_view stated = attribute(opening, "count");
+      if (!stated.empty()) {
+        const auto n = count_of(stated);
+        if (!n || *n != tokens) {
+          fail(at, "<" + std::string(tag) + " count=\"" + std::string(stated.substr(0, 20)) + "\"> holds " +
+                       std::to_string(tokens) + " values");
+        }
+      }
+      const std::string_view id = attribute(opening, "id");
+      if (!id.empty()) values_of[std::string(id)] = tokens;
+    }
     at = stop - 1;  // the search goes on from the array's end
+  }
+  for (const Accessor& acc : accessors) {
+    if (acc.source.size() < 2 || acc.source.front() != '#') continue;
+    const auto found = values_of.find(acc.source.substr(1));
+    if (found == values_of.end()) continue;
+    const std::size_t values = found->second;
+    const bool fits = acc.stride > 0 && acc.count <= values / acc.stride && acc.offset <= values - acc.count * acc.stride;
+    if (!fits && acc.count > 0) {
+      fail(acc.at, "an <accessor> of " + std::to_string(acc.count) + " × " + std::to_string(acc.stride) +
+                       " values from offset " + std::to_string(acc.offset) + " reaches past the " +
+                       std::to_string(values) + " of \"" + acc.source.substr(1) + "\"");
+    }
   }
 }
 

@@ -393,7 +393,7 @@ TEST(AnimationModels, StaticMeshesAndMorphTargetsAreNoSkeletalAnimation) {
   EXPECT_THAT(test::input_error([&] { read_motion(morph); }), HasSubstr("morph targets"));
 }
 
-TEST(AnimationModels, AColladaArrayWithAStrayCharacterIsRefusedBeforeAssimpHangsOnIt) {
+TEST(AnimationModels, ColladaArraysAssimpWouldHangOrAbortOnAreRefusedFirst) {
   KEYPOSE_REQUIRE_MODELS();
   TempDir tmp;
   std::string text = test::read_text(kModels / "Collada/box_nested_animation.dae");
@@ -407,6 +407,23 @@ TEST(AnimationModels, AColladaArrayWithAStrayCharacterIsRefusedBeforeAssimpHangs
     EXPECT_THAT(err, HasSubstr("byte " + std::to_string(space - 1) + ": <p> holds"));
     EXPECT_THAT(err, HasSubstr("not a number"));
   }
+  // An array shorter than its count says (assimp 5.2 asserts, an abort, when an accessor then
+  // reaches past it), and an accessor that reaches past its array.
+  const std::string original = test::read_text(kModels / "Collada/box_nested_animation.dae");
+  std::string fewer = original;
+  const std::string counted = "id=\"Cube-mesh-positions-array\" count=\"24\"";
+  ASSERT_NE(fewer.find(counted), std::string::npos);
+  fewer.replace(fewer.find(counted), counted.size(), "id=\"Cube-mesh-positions-array\" count=\"23\"");
+  test::write_text(tmp / "fewer.dae", fewer);
+  EXPECT_THAT(test::input_error([&] { read_motion((tmp / "fewer.dae").string()); }),
+              HasSubstr("<float_array count=\"23\"> holds 24 values"));
+  std::string reach = original;
+  const std::string accessor = "source=\"#Cube-mesh-positions-array\" count=\"8\" stride=\"3\"";
+  ASSERT_NE(reach.find(accessor), std::string::npos);
+  reach.replace(reach.find(accessor), accessor.size(), "source=\"#Cube-mesh-positions-array\" count=\"9\" stride=\"3\"");
+  test::write_text(tmp / "reach.dae", reach);
+  EXPECT_THAT(test::input_error([&] { read_motion((tmp / "reach.dae").string()); }),
+              HasSubstr("an <accessor> of 9 × 3 values from offset 0 reaches past the 24 of \"Cube-mesh-positions-array\""));
   // Decimal commas are numbers to assimp: not refused by the check.
   const std::string commas = test::input_error([&] { read_motion((kModels / "Collada/earthCylindrical.DAE").string()); });
   EXPECT_THAT(commas, Not(HasSubstr("not a number")));
