@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "keypose/error.hpp"
+#include "support/raw_motion.hpp"
 #include "support/test_data.hpp"
 
 namespace keypose::io {
@@ -22,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using test::fact;
 using test::TempDir;
 using test::write_text;
 
@@ -126,18 +128,12 @@ TEST(TrcShared, DeadMarkerIsMissingWithAWarning) {
 TEST(TrcShared, FactsKeepTheHeader) {
   KEYPOSE_REQUIRE_SHARED(dir, "motion/trc");
   const motion::RawMotion raw = read_trc((dir / "opensim_gait2354_subject01_walk1.trc").string());
-  auto fact = [&](const std::string& k) -> std::string {
-    for (const auto& [key, value] : raw.facts) {
-      if (key == k) return value;
-    }
-    return "<absent>";
-  };
-  EXPECT_EQ(fact("PathFileType"), "4");
-  EXPECT_EQ(fact("PathFileType_name"), "subject01_walk1.trc");
-  EXPECT_EQ(fact("DataRate"), "60.00");
-  EXPECT_EQ(fact("NumFrames"), "151");  // written "       151": spaces trimmed
-  EXPECT_EQ(fact("OrigDataStartFrame"), "1");
-  EXPECT_EQ(fact("first_frame_number"), "1");
+  EXPECT_EQ(fact(raw, "PathFileType"), "4");
+  EXPECT_EQ(fact(raw, "PathFileType_name"), "subject01_walk1.trc");
+  EXPECT_EQ(fact(raw, "DataRate"), "60.00");
+  EXPECT_EQ(fact(raw, "NumFrames"), "151");  // written "       151": spaces trimmed
+  EXPECT_EQ(fact(raw, "OrigDataStartFrame"), "1");
+  EXPECT_EQ(fact(raw, "first_frame_number"), "1");
 }
 
 // Write → read gives the same motion, bit for bit, for every shared file (gaps stay gaps).
@@ -365,27 +361,14 @@ TEST(TrcShared, PathFileTypeFactsThroughSpaces) {
   lines[0] = "PathFileType  4\t(X/Y/Z)\tsubject01_walk1.trc";
   write_text(tmp / "w.trc", join_lines(lines));
   const motion::RawMotion raw = read_trc((tmp / "w.trc").string());
-  auto fact = [&](const std::string& k) -> std::string {
-    for (const auto& [key, value] : raw.facts) {
-      if (key == k) return value;
-    }
-    return "<absent>";
-  };
-  EXPECT_EQ(fact("PathFileType"), "4");
-  EXPECT_EQ(fact("PathFileType_coordinates"), "(X/Y/Z)");
-  EXPECT_EQ(fact("PathFileType_name"), "subject01_walk1.trc");
+  EXPECT_EQ(fact(raw, "PathFileType"), "4");
+  EXPECT_EQ(fact(raw, "PathFileType_coordinates"), "(X/Y/Z)");
+  EXPECT_EQ(fact(raw, "PathFileType_name"), "subject01_walk1.trc");
   // A Windows path with spaces stays one name (the Hamner file's first line).
   const motion::RawMotion hamner =
       read_trc((dir / "opensim_hamner_subject02_running.trc").string());
-  bool found = false;
-  for (const auto& [key, value] : hamner.facts) {
-    if (key == "PathFileType_name") {
-      found = true;
-      EXPECT_THAT(value, HasSubstr("Documents and Settings"));
-      EXPECT_THAT(value, HasSubstr("running_3001_smoothed.trc"));
-    }
-  }
-  EXPECT_TRUE(found);
+  EXPECT_THAT(fact(hamner, "PathFileType_name"), HasSubstr("Documents and Settings"));
+  EXPECT_THAT(fact(hamner, "PathFileType_name"), HasSubstr("running_3001_smoothed.trc"));
 }
 
 // ---------------------------------------------------------------------------------------------
