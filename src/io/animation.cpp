@@ -783,6 +783,15 @@ Scene checked_scene(const aiScene* s, const Assimp::Importer& imp, const std::st
   return load_scene(s, name, kind);
 }
 
+// Whether assimp would take a file for Collada by its content: "<collada" in any case near the
+// start (assimp looks at the first 200 bytes; 4 KiB here). `head` is the file's first bytes.
+constexpr std::size_t kHeadBytes = 4096;
+bool looks_like_collada(std::string_view head) {
+  std::string lower(head.substr(0, kHeadBytes));
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return lower.find("<collada") != std::string::npos;
+}
+
 // The value of attribute `key` in an opening tag's text ("" when absent).
 std::string_view attribute(std::string_view tag, std::string_view key) {
   for (std::size_t at = tag.find(key); at != std::string_view::npos; at = tag.find(key, at + 1)) {
@@ -817,7 +826,6 @@ std::optional<std::size_t> count_of(std::string_view text) {
 // an array's count attribute is the number of its values; and that each <accessor>'s
 // offset + count × stride stays within the array it names. The error names the byte.
 void guard_collada(std::string_view text, const std::string& name) {
-  if (text.find("<COLLADA") == std::string_view::npos) return;
   static constexpr std::array<std::pair<std::string_view, bool>, 6> kArrays = {{
       {"p", false}, {"vcount", false}, {"v", false}, {"h", false}, {"int_array", false}, {"float_array", true}}};
   auto fail = [&](std::size_t at, const std::string& what) {
@@ -926,11 +934,18 @@ Imported import_file(const std::string& path) {
   const std::string ext = lower_extension(path);
   const Kind kind = kind_of(ext == "glb" || ext == "gltf" ? "gltf" : ext);
   {
-    // What assimp must not see (guard_collada), whatever the extension: assimp goes by content too.
+    // What assimp must not see (guard_collada): a Collada document by its extension or, whatever
+    // the extension, by its content, as assimp goes by content too. Other files are read once, by
+    // assimp.
     std::ifstream in(path, std::ios::binary);
-    std::string bytes(static_cast<std::size_t>(size), '\0');
-    if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) throw InputError(path + ": cannot be read");
-    guard_collada(bytes, path);
+    std::string head(static_cast<std::size_t>(std::min<std::uintmax_t>(size, kHeadBytes)), '\0');
+    if (!in.read(head.data(), static_cast<std::streamsize>(head.size()))) throw InputError(path + ": cannot be read");
+    if (ext == "dae" || looks_like_collada(head)) {
+      std::string bytes(static_cast<std::size_t>(size), '\0');
+      in.seekg(0);
+      if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) throw InputError(path + ": cannot be read");
+      guard_collada(bytes, path);
+    }
   }
   Imported out;
   out.importer = std::make_unique<Assimp::Importer>();
@@ -1155,7 +1170,8 @@ motion::RawMotion read_animation_bytes(std::span<const std::uint8_t> bytes, cons
   if (bytes.size() > kMaxFileBytes) throw InputError(name + ": over the reader's size limit");
   if (bytes.empty()) throw InputError(name + ": the file is empty");
   const Kind kind = kind_of(hint == "glb" ? "gltf" : hint);
-  guard_collada(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), name);
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  if (hint == "dae" || looks_like_collada(text)) guard_collada(text, name);
   Assimp::Importer imp;
   configure(imp);
   const aiScene* s = nullptr;

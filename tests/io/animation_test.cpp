@@ -401,8 +401,12 @@ TEST(AnimationModels, ColladaArraysAssimpWouldHangOrAbortOnAreRefusedFirst) {
   ASSERT_NE(p, std::string::npos);
   const std::size_t space = text.find(' ', p);
   text[space] = '`';  // "0`1": assimp 5.2 loops for ever on it (fuzz/animation_fuzz.cpp)
-  for (const char* name : {"stray.dae", "stray.fbx"}) {  // assimp goes by content too
-    test::write_text(tmp / name, text);
+  std::string lower = text;  // assimp takes "<collada" in any case for Collada
+  for (std::size_t at = lower.find("COLLADA"); at != std::string::npos; at = lower.find("COLLADA", at)) {
+    lower.replace(at, 7, "collada");
+  }
+  for (const char* name : {"stray.dae", "stray.fbx", "lower.fbx"}) {  // assimp goes by content too
+    test::write_text(tmp / name, std::string(name) == "lower.fbx" ? lower : text);
     const std::string err = test::input_error([&] { read_motion((tmp / name).string()); });
     EXPECT_THAT(err, HasSubstr("byte " + std::to_string(space - 1) + ": <p> holds"));
     EXPECT_THAT(err, HasSubstr("not a number"));
